@@ -1,0 +1,1 @@
+"""jaxseat: seat-occupant whole-body vibration with a nonlinear viscoelastic foam model, in JAX."""

@@ -1,0 +1,83 @@
+"""What a model must provide to the steady-state and sweep engine.
+
+The engine knows nothing about foam blocks or seats. A model is an ``equinox.Module`` (so a grid of
+models is just a batched pytree) with the methods below; the foam block and the seat-occupant model
+differ only in them.
+"""
+
+from __future__ import annotations
+
+import abc
+from typing import ClassVar
+
+import equinox as eqx
+import jax.numpy as jnp
+from jaxtyping import Array, Float
+
+G = 9.81  # m/s², MODEL.md §1
+
+
+class Harmonic(eqx.Module):
+    """Harmonic base excitation z̈(t) = accel·sin(2π f t + phase).
+
+    Attributes:
+        freq_hz: excitation frequency f (Hz), > 0.
+        accel: peak base acceleration (m/s²).
+        phase: phase of the acceleration at t = 0 (rad).
+    """
+
+    freq_hz: Float[Array, ""]
+    accel: Float[Array, ""]
+    phase: Float[Array, ""] = eqx.field(default_factory=lambda: jnp.asarray(0.0))
+
+    @property
+    def omega(self) -> Array:
+        return 2.0 * jnp.pi * self.freq_hz
+
+    def acceleration(self, t) -> Array:
+        """Base acceleration z̈(t) in m/s²."""
+        return self.accel * jnp.sin(self.omega * t + self.phase)
+
+    def velocity(self, t) -> Array:
+        """Base velocity ż(t) in m/s (zero-mean periodic solution)."""
+        return -self.accel / self.omega * jnp.cos(self.omega * t + self.phase)
+
+    def displacement(self, t) -> Array:
+        """Base displacement z(t) in m (zero-mean periodic solution), amplitude accel/ω²."""
+        return -self.accel / self.omega**2 * jnp.sin(self.omega * t + self.phase)
+
+
+class SteadyStateModel(eqx.Module):
+    """Interface between a physical model and the engine.
+
+    ``prepare`` runs once per solve inside the traced computation (e.g. the static equilibrium),
+    and its result ``aux`` is handed to every other method, so derived quantities stay
+    differentiable with respect to the model's fields.
+    """
+
+    output_names: ClassVar[tuple[str, ...]] = ()
+    output_units: ClassVar[tuple[str, ...]] = ()
+
+    @abc.abstractmethod
+    def prepare(self):
+        """Quantities computed once per solve (pytree)."""
+
+    @abc.abstractmethod
+    def initial_state(self, aux) -> Float[Array, " n"]:
+        """State at static equilibrium (the start of an ``independent`` solve)."""
+
+    @abc.abstractmethod
+    def vector_field(self, t, y, drive: Harmonic, aux) -> Float[Array, " n"]:
+        """dy/dt at time t (s) under base excitation ``drive``."""
+
+    @abc.abstractmethod
+    def outputs(self, t, y, drive: Harmonic, aux) -> Float[Array, " n_out"]:
+        """Signals whose harmonics are extracted, in the order of ``output_names``."""
+
+    def strains(self, y, aux) -> Float[Array, " n_el"]:
+        """Foam strains of the state (for range and lift-off monitoring)."""
+        return jnp.zeros((0,))
+
+    def strain_max(self) -> Float[Array, ""]:
+        """Upper end of the foam's valid strain range."""
+        return jnp.asarray(jnp.inf)

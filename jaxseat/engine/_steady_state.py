@@ -1,0 +1,263 @@
+"""Periodic steady state by time integration, and harmonic extraction (MODEL.md §4).
+
+One steady state: integrate an integer number of excitation periods of transient (the larger of a
+cycle count and a duration), then windows of ``window_cycles`` periods until the harmonic
+coefficients of two successive windows agree within ``tol`` (or ``max_windows`` is reached).
+Because every solve covers whole periods and starts at excitation phase 0, the final state of one
+frequency is a phase-continuous start for the next (continuation sweeps).
+"""
+
+from __future__ import annotations
+
+import math
+
+import diffrax
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+from jaxtyping import Array, Bool, Complex, Float, Int
+
+from ._model import Harmonic, SteadyStateModel
+
+# Status codes per steady state (also written to results as ``status``).
+STATUS_OK = 0
+STATUS_MAX_STEPS = 1  # the solver hit max_steps
+STATUS_SOLVER_FAILED = 2  # any other diffrax failure (step size collapse, non-finite step)
+STATUS_NONFINITE = 3  # the solve "succeeded" but produced NaN/inf
+STATUS_MEANINGS = {
+    STATUS_OK: "ok",
+    STATUS_MAX_STEPS: "max_steps reached",
+    STATUS_SOLVER_FAILED: "solver failure",
+    STATUS_NONFINITE: "non-finite state",
+}
+
+_SOLVERS = {
+    "tsit5": diffrax.Tsit5,
+    "dopri5": diffrax.Dopri5,
+    "dopri8": diffrax.Dopri8,
+}
+
+
+class SteadyStateSettings(eqx.Module):
+    """How a steady state is computed. All fields are static (changing one recompiles).
+
+    Attributes:
+        harmonics: number H of harmonics extracted (1..H), plus the mean (h = 0).
+        transient_cycles: minimum transient length in excitation periods.
+        transient_seconds: minimum transient length in seconds (s); the larger of the two applies,
+            rounded up to whole periods.
+        window_cycles: periods per analysis window N_p.
+        max_windows: most windows tried before giving up on convergence (≥ 2).
+        samples_per_cycle: samples n per period for the DFT (must exceed 2·H).
+        tol: convergence: max_h |X_h − X_h'| ≤ tol·max_h |X_h| + atol_ss per output, for two
+            successive windows (h = 0..H, complex coefficients).
+        atol_ss: absolute floor of that test, in output units.
+        rtol, atol: the integrator's step-size tolerances (relative, absolute in state units).
+        solver: "tsit5" | "dopri5" | "dopri8".
+        max_steps: step limit per solve (transient or one window).
+    """
+
+    harmonics: int = eqx.field(static=True, default=3)
+    transient_cycles: float = eqx.field(static=True, default=20.0)
+    transient_seconds: float = eqx.field(static=True, default=5.0)
+    window_cycles: int = eqx.field(static=True, default=4)
+    max_windows: int = eqx.field(static=True, default=8)
+    samples_per_cycle: int = eqx.field(static=True, default=64)
+    tol: float = eqx.field(static=True, default=1e-4)
+    atol_ss: float = eqx.field(static=True, default=1e-12)
+    rtol: float = eqx.field(static=True, default=1e-8)
+    atol: float = eqx.field(static=True, default=1e-10)
+    solver: str = eqx.field(static=True, default="tsit5")
+    max_steps: int = eqx.field(static=True, default=200_000)
+
+    def __check_init__(self):
+        if self.harmonics < 1:
+            raise ValueError("steady_state.harmonics must be >= 1")
+        if self.samples_per_cycle <= 2 * self.harmonics:
+            raise ValueError(
+                f"steady_state.samples_per_cycle = {self.samples_per_cycle} must exceed "
+                f"2*harmonics = {2 * self.harmonics} (Nyquist)"
+            )
+        if self.max_windows < 2:
+            raise ValueError("steady_state.max_windows must be >= 2 (two windows are compared)")
+        if self.window_cycles < 1:
+            raise ValueError("steady_state.window_cycles must be >= 1")
+        if self.transient_cycles < 0 or self.transient_seconds < 0:
+            raise ValueError("steady_state.transient_cycles and transient_seconds must be >= 0")
+        if not (self.tol > 0 and self.rtol > 0 and self.atol > 0):
+            raise ValueError("steady_state.tol, rtol and atol must be > 0")
+        if self.solver not in _SOLVERS:
+            raise ValueError(f"steady_state.solver = {self.solver!r}; choose one of {sorted(_SOLVERS)}")
+
+
+class SteadyState(eqx.Module):
+    """One periodic steady state.
+
+    Attributes:
+        coeffs: complex harmonic coefficients X_h, shape (n_out, H+1); h = 0 is the mean, and
+            x(t) ≈ X_0 + Σ_h |X_h| cos(h ω t + arg X_h), t = 0 at an upward zero crossing of z̈.
+        converged: two successive windows agreed within ``tol``.
+        status: STATUS_* code; coefficients are NaN where it is non-zero.
+        y_end: state at the end of the last window (a phase-continuous start for the next run).
+        windows: windows integrated.
+        steps: accepted + rejected solver steps in total.
+        max_strain: largest foam strain seen in the last window.
+        liftoff_fraction: fraction of the last window's samples with a foam element that is in
+            contact at equilibrium out of contact (ε ≤ 0).
+    """
+
+    coeffs: Complex[Array, "n_out H1"]
+    converged: Bool[Array, ""]
+    status: Int[Array, ""]
+    y_end: Float[Array, " n"]
+    windows: Int[Array, ""]
+    steps: Int[Array, ""]
+    max_strain: Float[Array, ""]
+    liftoff_fraction: Float[Array, ""]
+
+
+def _rhs(t, y, args):
+    model, drive, aux = args
+    return model.vector_field(t, y, drive, aux)
+
+
+def _status(result, y) -> Array:
+    code = jnp.where(
+        result == diffrax.RESULTS.successful,
+        STATUS_OK,
+        jnp.where(result == diffrax.RESULTS.max_steps_reached, STATUS_MAX_STEPS, STATUS_SOLVER_FAILED),
+    )
+    return jnp.where((code == STATUS_OK) & ~jnp.all(jnp.isfinite(y)), STATUS_NONFINITE, code)
+
+
+def integrate(
+    model: SteadyStateModel,
+    drive: Harmonic,
+    y0: Float[Array, " n"],
+    t1,
+    settings: SteadyStateSettings,
+    aux=None,
+    ts: Float[Array, " T"] | None = None,
+):
+    """Integrate from t = 0 to t1 (s) with diffrax; returns (ys, y(t1), status, steps).
+
+    ``ys`` holds the states at ``ts`` (or is None). Never raises on solver failure: the status code
+    says what happened, so a failure at one grid point does not stop a vmapped batch.
+    """
+    if aux is None:
+        aux = model.prepare()
+    period = 1.0 / drive.freq_hz
+    saveat = diffrax.SaveAt(ts=ts, t1=True) if ts is not None else diffrax.SaveAt(t1=True)
+    sol = diffrax.diffeqsolve(
+        diffrax.ODETerm(_rhs),
+        _SOLVERS[settings.solver](),
+        t0=0.0,
+        t1=t1,
+        dt0=period / 32.0,
+        y0=y0,
+        args=(model, drive, aux),
+        saveat=saveat,
+        stepsize_controller=diffrax.PIDController(rtol=settings.rtol, atol=settings.atol),
+        max_steps=settings.max_steps,
+        throw=False,
+    )
+    y_end = sol.ys[-1]
+    ys = sol.ys[:-1] if ts is not None else None
+    steps = sol.stats["num_steps"] + sol.stats["num_rejected_steps"]
+    return ys, y_end, _status(sol.result, y_end), steps
+
+
+def harmonic_coefficients(x: Float[Array, "M n_out"], samples_per_cycle: int, harmonics: int):
+    """X_h = (2/M) Σ_k x_k e^{−i h 2π k/n} for h = 1..H and the mean for h = 0 (MODEL.md §1).
+
+    ``x`` holds M = N_p·n samples at t_k = k·T/n covering whole periods. Returns (n_out, H+1).
+    """
+    m = x.shape[0]
+    k = jnp.arange(m)
+    h = jnp.arange(harmonics + 1)
+    basis = jnp.exp(-2j * jnp.pi * h[:, None] * k[None, :] / samples_per_cycle)
+    weight = jnp.where(h == 0, 1.0 / m, 2.0 / m)[:, None]
+    return ((weight * basis) @ x.astype(basis.dtype)).T
+
+
+def steady_state(
+    model: SteadyStateModel,
+    drive: Harmonic,
+    y0: Float[Array, " n"] | None = None,
+    settings: SteadyStateSettings = SteadyStateSettings(),
+    aux=None,
+) -> SteadyState:
+    """Periodic steady state of ``model`` under ``drive`` starting from ``y0`` (default: equilibrium)."""
+    if aux is None:
+        aux = model.prepare()
+    y_eq = model.initial_state(aux)
+    y0 = y_eq if y0 is None else y0
+    f = drive.freq_hz
+    period = 1.0 / f
+    n = settings.samples_per_cycle
+    npts = settings.window_cycles * n
+    ts = jnp.arange(npts) * (period / n)
+    t_window = settings.window_cycles * period
+    n_tr = jnp.maximum(math.ceil(settings.transient_cycles), jnp.ceil(settings.transient_seconds * f))
+    strain_eq = model.strains(y_eq, aux)
+
+    def window(y):
+        ys, y_end, status, steps = integrate(model, drive, y, t_window, settings, aux, ts)
+        outs = jax.vmap(lambda t, yy: model.outputs(t, yy, drive, aux))(ts, ys)
+        coeffs = harmonic_coefficients(outs, n, settings.harmonics)
+        strains = jax.vmap(lambda yy: model.strains(yy, aux))(ys)
+        return y_end, status, steps, coeffs, strains
+
+    if settings.transient_cycles == 0 and settings.transient_seconds == 0:
+        y_start, status0, steps0 = y0, jnp.asarray(STATUS_OK), jnp.asarray(0)
+    else:
+        _, y_start, status0, steps0 = integrate(model, drive, y0, n_tr * period, settings, aux)
+
+    n_out = len(model.output_names)
+    n_el = strain_eq.shape[0]
+    cplx = jnp.result_type(y_eq.dtype, jnp.complex64)
+    init = dict(
+        j=jnp.asarray(0),
+        y=y_start,
+        prev=jnp.full((n_out, settings.harmonics + 1), jnp.nan, cplx),
+        cur=jnp.full((n_out, settings.harmonics + 1), jnp.nan, cplx),
+        converged=jnp.asarray(False),
+        status=status0,
+        steps=steps0,
+        strains=jnp.zeros((npts, n_el), y_eq.dtype),
+    )
+
+    def cond(c):
+        return (c["j"] < settings.max_windows) & ~c["converged"] & (c["status"] == STATUS_OK)
+
+    def body(c):
+        y_end, status, steps, coeffs, strains = window(c["y"])
+        diff = jnp.max(jnp.abs(coeffs - c["cur"]), axis=1)
+        scale = jnp.max(jnp.abs(coeffs), axis=1)
+        conv = (c["j"] > 0) & jnp.all(diff <= settings.tol * scale + settings.atol_ss)
+        return dict(
+            j=c["j"] + 1,
+            y=y_end,
+            prev=c["cur"],
+            cur=coeffs,
+            converged=conv & (status == STATUS_OK),
+            status=status,
+            steps=c["steps"] + steps,
+            strains=strains,
+        )
+
+    c = jax.lax.while_loop(cond, body, init)
+    ok = c["status"] == STATUS_OK
+    coeffs = jnp.where(ok, c["cur"], jnp.nan)
+    contact_eq = strain_eq > 0
+    lift = jnp.any((c["strains"] <= 0) & contact_eq[None, :], axis=1) if n_el else jnp.zeros(npts, bool)
+    return SteadyState(
+        coeffs=coeffs,
+        converged=c["converged"] & ok,
+        status=c["status"],
+        y_end=jnp.where(ok, c["y"], jnp.nan),
+        windows=c["j"],
+        steps=c["steps"],
+        max_strain=jnp.where(ok, jnp.max(c["strains"], initial=-jnp.inf), jnp.nan),
+        liftoff_fraction=jnp.where(ok, jnp.mean(lift), jnp.nan),
+    )

@@ -1,0 +1,85 @@
+"""Frequency sweeps over any model of the engine (MODEL.md §4).
+
+- ``independent``: every frequency starts from static equilibrium; frequencies are vmapped.
+- ``up`` / ``down``: continuation; each frequency starts from the final state of the previous one
+  (``lax.scan``), so the sweep follows one branch of solutions and shows jumps and hysteresis.
+- ``both``: up and down, vmapped over the two directions.
+
+A grid of parameters is a batched model pytree; :func:`sweep_grid` vmaps over its leading axis.
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+from jaxtyping import Array, Float
+
+from ._model import Harmonic, SteadyStateModel
+from ._steady_state import STATUS_OK, SteadyState, SteadyStateSettings, steady_state
+
+DIRECTIONS = ("independent", "up", "down", "both")
+
+
+def direction_labels(direction: str) -> tuple[str, ...]:
+    """Coordinate labels of the ``direction`` dimension for a sweep mode."""
+    if direction not in DIRECTIONS:
+        raise ValueError(f"sweep.direction = {direction!r}; choose one of {DIRECTIONS}")
+    return ("up", "down") if direction == "both" else (direction,)
+
+
+def _continuation(model, accel, freqs, settings, aux) -> SteadyState:
+    y_eq = model.initial_state(aux)
+
+    def step(y, f):
+        ss = steady_state(model, Harmonic(f, accel), y, settings, aux)
+        # A failed point restarts the next one from equilibrium instead of propagating NaN.
+        y_next = jnp.where(ss.status == STATUS_OK, ss.y_end, y_eq)
+        return y_next, ss
+
+    _, out = jax.lax.scan(step, y_eq, freqs)
+    return out
+
+
+def sweep(
+    model: SteadyStateModel,
+    accel: Float[Array, ""],
+    freqs: Float[Array, " F"],
+    settings: SteadyStateSettings = SteadyStateSettings(),
+    direction: str = "independent",
+) -> SteadyState:
+    """Steady states of one model at peak base acceleration ``accel`` (m/s²) over ``freqs`` (Hz).
+
+    Returns a :class:`SteadyState` whose leaves have leading dims (direction, freq), with the
+    frequency axis always in the order of ``freqs`` (down sweeps are flipped back).
+    """
+    labels = direction_labels(direction)
+    aux = model.prepare()
+    if direction == "independent":
+        y_eq = model.initial_state(aux)
+        out = jax.vmap(lambda f: steady_state(model, Harmonic(f, accel), y_eq, settings, aux))(freqs)
+        return jax.tree.map(lambda x: x[None], out)
+    orders = {"up": freqs, "down": freqs[::-1]}
+    stacked = jnp.stack([orders[d] for d in labels])
+    out = jax.vmap(lambda fs: _continuation(model, accel, fs, settings, aux))(stacked)
+    flip = [d == "down" for d in labels]
+
+    def reorder(x):
+        return jnp.stack([x[i, ::-1] if flip[i] else x[i] for i in range(len(labels))])
+
+    return jax.tree.map(reorder, out)
+
+
+@eqx.filter_jit
+def sweep_grid(
+    models: SteadyStateModel,
+    accels: Float[Array, " B"],
+    freqs: Float[Array, " F"],
+    settings: SteadyStateSettings,
+    direction: str,
+) -> SteadyState:
+    """:func:`sweep` vmapped over a batch of models (leading axis of every array leaf) and levels.
+
+    Leaves of the result have leading dims (batch, direction, freq).
+    """
+    return jax.vmap(lambda m, a: sweep(m, a, freqs, settings, direction))(models, accels)

@@ -1,0 +1,130 @@
+"""Single-degree-of-freedom foam-block system (paper eq. 15, MODEL.md §3).
+
+A rigid block of mass m rests on a foam cube of height H and area A on a base moving with z(t):
+m·ẍ = A·σ(ε, s) − c·ẋ − m·g − m·z̈(t), with ε = (H − x)/H. The state is deviation-based,
+y = (u, u̇, s_1..s_N) with u = x − x_eq (m), u̇ (m/s) and the Prony states s_i (Pa), which keeps the
+absolute solver tolerance meaningful for small vibration amplitudes.
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+from jaxtyping import Array, ArrayLike, Float
+
+from .._foam import FoamParams, elastic_stress, prony_rate, table1, tangent_modulus, total_stress
+from ..engine._model import G, Harmonic, SteadyStateModel
+
+BLOCK_SIDE = 0.0762  # m, the paper's 3-inch cube
+
+
+class FoamBlock(SteadyStateModel):
+    """Foam-block model parameters (a pytree; every field may carry a batch dimension).
+
+    Attributes:
+        mass: block mass m (kg), > 0.
+        damping: linear damper c (N s/m), ≥ 0.
+        foam: foam law parameters.
+        area: loaded foam area A (m²).
+        height: free foam height H (m).
+        viscoelastic: 1.0 keeps the Prony terms, 0.0 drops them (elastic + damper model). A float
+            rather than a Python bool, so both variants share one compiled program.
+        gravity: m/s².
+    """
+
+    mass: Float[Array, ""]
+    damping: Float[Array, ""]
+    foam: FoamParams
+    area: Float[Array, ""]
+    height: Float[Array, ""]
+    viscoelastic: Float[Array, ""]
+    gravity: Float[Array, ""]
+
+    output_names: ClassVar[tuple[str, ...]] = ("displacement",)
+    output_units: ClassVar[tuple[str, ...]] = ("m",)
+
+    def __init__(
+        self,
+        mass: ArrayLike,
+        damping: ArrayLike = 10.0,
+        foam: FoamParams | None = None,
+        area: ArrayLike = BLOCK_SIDE**2,
+        height: ArrayLike = BLOCK_SIDE,
+        viscoelastic: ArrayLike = False,
+        gravity: ArrayLike = G,
+    ):
+        self.mass = jnp.asarray(mass, dtype=float)
+        self.damping = jnp.asarray(damping, dtype=float)
+        self.foam = table1() if foam is None else foam
+        self.area = jnp.asarray(area, dtype=float)
+        self.height = jnp.asarray(height, dtype=float)
+        self.viscoelastic = jnp.asarray(viscoelastic, dtype=float)
+        self.gravity = jnp.asarray(gravity, dtype=float)
+
+    # --- statics -------------------------------------------------------------------------------
+    def equilibrium_strain(self) -> Float[Array, ""]:
+        """Static compression ε₀ solving A·σ_e(ε₀) = m·g (Prony states at rest are zero).
+
+        Safeguarded Newton: bisection on [0, ε_max] brackets the root, Newton polishes it. Returns
+        NaN if m·g exceeds what the valid range can carry (see :func:`check_equilibrium`).
+        """
+        target = self.mass * self.gravity / self.area
+        foam = self.foam
+
+        def f(e):
+            return elastic_stress(foam, e) - target
+
+        def bisect(_, lohi):
+            lo, hi = lohi
+            mid = 0.5 * (lo + hi)
+            pos = f(mid) > 0
+            return jnp.where(pos, lo, mid), jnp.where(pos, mid, hi)
+
+        lo, hi = jax.lax.fori_loop(0, 40, bisect, (jnp.zeros_like(target), foam.strain_max + 0 * target))
+        e = 0.5 * (lo + hi)
+        for _ in range(4):  # Newton polish: quadratic convergence from a 1e-12-wide bracket
+            e = e - f(e) / tangent_modulus(foam, e)
+        ok = (f(foam.strain_max) >= 0) & (target > 0)
+        return jnp.where(ok, e, jnp.nan)
+
+    def natural_frequency_elastic(self) -> Float[Array, ""]:
+        """Linearized elastic-only natural frequency (1/2π)·√(A·σ_e′(ε₀)/(H·m)) in Hz (Fig. 7)."""
+        e0 = self.equilibrium_strain()
+        k = self.area * tangent_modulus(self.foam, e0) / self.height
+        return jnp.sqrt(k / self.mass) / (2 * jnp.pi)
+
+    def state_matrix(self) -> Float[Array, "n n"]:
+        """Jacobian of the unforced vector field at equilibrium (incl. Prony states)."""
+        aux = self.prepare()
+        y0 = self.initial_state(aux)
+        still = Harmonic(jnp.asarray(1.0), jnp.asarray(0.0))
+        return jax.jacfwd(lambda y: self.vector_field(0.0, y, still, aux))(y0)
+
+    # --- engine interface ----------------------------------------------------------------------
+    def prepare(self):
+        return self.equilibrium_strain()
+
+    def initial_state(self, aux) -> Float[Array, " n"]:
+        return jnp.zeros(2 + self.foam.n_prony) + 0.0 * aux
+
+    def strains(self, y, aux) -> Float[Array, " 1"]:
+        return (aux - y[0] / self.height)[None]
+
+    def strain_max(self) -> Float[Array, ""]:
+        return self.foam.strain_max
+
+    def vector_field(self, t, y, drive: Harmonic, aux) -> Float[Array, " n"]:
+        u, v, s = y[0], y[1], y[2:]
+        eps = aux - u / self.height
+        eps_dot = -v / self.height
+        force = self.area * total_stress(self.foam, eps, s)
+        acc = (force - self.damping * v) / self.mass - self.gravity - drive.acceleration(t)
+        # With viscoelastic = 0 the Prony states are never driven and stay exactly zero.
+        s_dot = self.viscoelastic * prony_rate(self.foam, eps, eps_dot, s)
+        return jnp.concatenate([jnp.stack([v, acc]), s_dot])
+
+    def outputs(self, t, y, drive: Harmonic, aux) -> Float[Array, " 1"]:
+        return y[:1]
