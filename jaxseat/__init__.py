@@ -34,3 +34,6 @@ from .engine._sweep import DIRECTIONS as DIRECTIONS, sweep as sweep, sweep_grid 
 from .models._foam_block import FoamBlock as FoamBlock
 
 __version__ = "0.1.0"
+
+from ._api import run as run  # noqa: E402
+from .io._config import ConfigError as ConfigError, load_config as load_config  # noqa: E402

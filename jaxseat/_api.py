@@ -1,0 +1,242 @@
+"""The library's front door: ``run(config)`` turns a validated config into a labeled Dataset."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import xarray as xr
+
+from . import __version__
+from ._foam import FoamParams, check_monotone, max_supported_stress
+from .engine._model import G
+from .engine._steady_state import STATUS_MEANINGS, SteadyStateSettings
+from .engine._sweep import direction_labels, sweep_grid
+from .io._config import ConfigError, RunSpec, load_config
+from .io._results import ChunkStore, coords_for, grid_points, to_netcdf, unflatten, variable
+from .models._foam_block import FoamBlock
+
+# Model fields of the foam block that a config may turn into grid dimensions.
+_FOAM_BLOCK_FIELDS = ("mass", "damping", "viscoelastic", "area", "height")
+
+
+def foam_from_spec(spec: RunSpec) -> FoamParams:
+    """The foam law of a run."""
+    f = spec.foam
+    foam = FoamParams(f["k"], f["a"], f["alpha"], f["strain_max"])
+    try:
+        check_monotone(foam)
+    except ValueError as e:
+        raise ConfigError(str(e)) from None
+    return foam
+
+
+def _point_values(spec: RunSpec, names, exclude=()) -> tuple[dict[str, list], dict[str, np.ndarray]]:
+    """Grid restricted to ``names`` (minus ``exclude``) and flat per-point values of every name."""
+    grid = {k: v for k, v in spec.grid.items() if k in names and k not in exclude}
+    flat = grid_points(grid)
+    n = len(next(iter(flat.values()))) if flat else 1
+    vals = {k: flat[k] if k in flat else np.full(n, spec.params[k]) for k in names if k not in exclude}
+    return grid, {k: np.asarray(v, dtype=float) for k, v in vals.items()}
+
+
+def build_foam_blocks(values: dict[str, np.ndarray], foam: FoamParams) -> FoamBlock:
+    """A batched FoamBlock (leading axis = grid point) from flat per-point field values."""
+    fields = {k: jnp.asarray(values[k]) for k in _FOAM_BLOCK_FIELDS}
+    return jax.vmap(lambda kw: FoamBlock(foam=foam, **kw))(fields)
+
+
+def _check_equilibria(models: FoamBlock, values: dict[str, np.ndarray], foam: FoamParams):
+    strain = np.asarray(jax.vmap(FoamBlock.equilibrium_strain)(models))
+    bad = np.flatnonzero(~np.isfinite(strain))
+    if bad.size:
+        i = bad[0]
+        cap = float(max_supported_stress(foam)) * values["area"][i]
+        raise ConfigError(
+            f"config key 'foam_block.mass' = {values['mass'][i]:g} kg: m*g = {values['mass'][i] * G:.4g} N "
+            f"exceeds the {cap:.4g} N the foam carries at foam.strain_max = {float(foam.strain_max):g} "
+            f"(area {values['area'][i]:.4g} m^2). Lower the mass or raise foam_block.area."
+        )
+    return strain
+
+
+def _settings(spec: RunSpec) -> SteadyStateSettings:
+    try:
+        return SteadyStateSettings(harmonics=spec.harmonics, **spec.steady_state)
+    except ValueError as e:
+        raise ConfigError(str(e)) from None
+
+
+def _progress(total: int, enabled: bool, desc: str):
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, disable=not enabled, desc=desc, unit="chunk", file=sys.stderr)
+
+
+def _frequency_response(spec: RunSpec, out: Path | None, progress: bool) -> xr.Dataset:
+    foam = foam_from_spec(spec)
+    names = (*_FOAM_BLOCK_FIELDS, "accel_g")
+    grid, values = _point_values(spec, names)
+    n_points = len(values["mass"])
+    models_all = build_foam_blocks(values, foam)
+    _check_equilibria(models_all, values, foam)
+    settings = _settings(spec)
+    labels = direction_labels(spec.direction)
+    freqs = jnp.asarray(spec.freqs)
+    chunk = min(spec.run["chunk_size"], n_points)
+    n_chunks = -(-n_points // chunk)
+    store = ChunkStore(out, spec.toml()) if out is not None and n_chunks > 1 else None
+    dims = {
+        "coeffs_re": ("direction", "freq_hz", "harmonic0"),
+        "coeffs_im": ("direction", "freq_hz", "harmonic0"),
+        **{k: ("direction", "freq_hz") for k in ("converged", "status", "max_strain", "liftoff", "windows", "steps")},
+    }
+    parts = []
+    bar = _progress(n_chunks, progress, "frequency response")
+    t0 = time.perf_counter()
+    for i in range(n_chunks):
+        idx = np.arange(i * chunk, (i + 1) * chunk)
+        valid = idx < n_points
+        idx = np.where(valid, idx, n_points - 1)  # pad the last chunk: one compiled shape for all
+        if store is not None and store.done(i):
+            parts.append({k: v[valid] for k, v in store.load(i).items()})
+            bar.update(1)
+            continue
+        models = jax.tree.map(lambda x: x[idx], models_all)
+        accels = jnp.asarray(values["accel_g"][idx] * G)
+        res = sweep_grid(models, accels, freqs, settings, spec.direction)
+        c = np.asarray(res.coeffs[:, :, :, 0, :])
+        data = {
+            "coeffs_re": c.real,
+            "coeffs_im": c.imag,
+            "converged": np.asarray(res.converged),
+            "status": np.asarray(res.status).astype(np.int32),
+            "max_strain": np.asarray(res.max_strain),
+            "liftoff": np.asarray(res.liftoff_fraction, dtype=float),
+            "windows": np.asarray(res.windows).astype(np.int32),
+            "steps": np.asarray(res.steps).astype(np.int64),
+        }
+        if store is not None:
+            store.save(i, {k: v[valid] for k, v in data.items()}, dims)
+        parts.append({k: v[valid] for k, v in data.items()})
+        bar.update(1)
+    bar.close()
+    elapsed = time.perf_counter() - t0
+    flat = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    if store is not None:
+        store.cleanup()
+
+    g = tuple(grid)
+    d3 = (*g, "direction", "freq_hz")
+    coeffs = unflatten(flat["coeffs_re"] + 1j * flat["coeffs_im"], grid)
+    strain_max = float(foam.strain_max)
+    base_amp = unflatten(values["accel_g"] * G, grid)[..., None, None] / (2 * np.pi * np.asarray(spec.freqs)) ** 2
+    base_amp = np.broadcast_to(base_amp, unflatten(flat["status"], grid).shape)
+    harm = np.arange(1, spec.harmonics + 1)
+    ds = xr.Dataset(
+        {
+            "amplitude": variable(
+                (*d3, "harmonic"), np.abs(coeffs[..., 1:]), "m",
+                "peak amplitude of harmonic h of the block displacement relative to equilibrium",
+            ),
+            "phase": variable(
+                (*d3, "harmonic"), np.angle(coeffs[..., 1:]), "rad",
+                "phase of harmonic h: x(t) ~ sum_h A_h cos(h w t + phase_h), t=0 at z'' upward zero crossing",
+            ),
+            "mean_offset": variable(d3, coeffs[..., 0].real, "m", "mean of the relative displacement"),
+            "base_amplitude": variable(d3, base_amp, "m", "base displacement amplitude accel/omega^2"),
+            "converged": variable(d3, unflatten(flat["converged"], grid), "1", "two windows agreed within tol"),
+            "status": variable(
+                d3, unflatten(flat["status"], grid), "1", "solver status code",
+                flag_meanings=" ".join(f"{k}={v.replace(' ', '_')}" for k, v in STATUS_MEANINGS.items()),
+            ),
+            "max_strain": variable(d3, unflatten(flat["max_strain"], grid), "1", "largest foam strain in steady state"),
+            "strain_out_of_range": variable(
+                d3, unflatten(flat["max_strain"], grid) > strain_max, "1",
+                f"foam strain exceeded strain_max = {strain_max:g} (C1 extension used)",
+            ),
+            "liftoff_fraction": variable(
+                d3, unflatten(flat["liftoff"], grid), "1", "fraction of the period with the foam out of contact"
+            ),
+            "windows": variable(d3, unflatten(flat["windows"], grid), "1", "analysis windows integrated"),
+            "solver_steps": variable(d3, unflatten(flat["steps"], grid), "1", "solver steps per steady state"),
+        },
+        coords={
+            **coords_for(grid, spec.units),
+            "direction": xr.Variable("direction", list(labels)),
+            "freq_hz": xr.Variable("freq_hz", np.asarray(spec.freqs), {"units": "Hz"}),
+            "harmonic": xr.Variable("harmonic", harm, {"units": "1"}),
+        },
+    )
+    ds.attrs.update(_attrs(spec, elapsed))
+    return ds
+
+
+def _attrs(spec: RunSpec, elapsed: float | None = None) -> dict:
+    a = {
+        "model": spec.model,
+        "analysis": spec.analysis,
+        "config": spec.toml(),
+        "jaxseat_version": __version__,
+        "float64": int(jax.config.jax_enable_x64),
+    }
+    if elapsed is not None:
+        a["wall_time_s"] = elapsed
+    return a
+
+
+def _statics(spec: RunSpec, natural: bool) -> xr.Dataset:
+    foam = foam_from_spec(spec)
+    grid, values = _point_values(spec, _FOAM_BLOCK_FIELDS)
+    models = build_foam_blocks(values, foam)
+    strain = _check_equilibria(models, values, foam)
+    g = tuple(grid)
+    height = values["height"] * (1 - strain)
+    data = {
+        "compression": variable(g, unflatten(strain, grid), "1", "static compression strain eps0"),
+        "equilibrium_height": variable(g, unflatten(height, grid), "m", "foam height at static equilibrium"),
+        "static_force": variable(g, unflatten(values["mass"] * G, grid), "N", "block weight m*g"),
+    }
+    coords = coords_for(grid, spec.units)
+    if natural:
+        f_el = np.asarray(jax.vmap(FoamBlock.natural_frequency_elastic)(models))
+        mats = np.asarray(jax.vmap(FoamBlock.state_matrix)(models))
+        lam = np.linalg.eigvals(mats)
+        osc = np.where(lam.imag > 1e-9, lam, np.nan)
+        pick = np.nanargmax(np.where(np.isnan(osc.imag), -np.inf, osc.imag), axis=-1)
+        lam1 = osc[np.arange(len(pick)), pick]
+        f_dyn = np.abs(lam1) / (2 * np.pi)
+        data["natural_frequency"] = variable(
+            (*g, "form"), unflatten(np.stack([f_el, f_dyn], -1), grid), "Hz",
+            "linearized natural frequency: elastic-only sqrt(k/m)/2pi, or |lambda|/2pi of the full state matrix",
+        )
+        data["damped_frequency"] = variable(g, unflatten(lam1.imag / (2 * np.pi), grid), "Hz", "Im(lambda)/2pi")
+        data["damping_ratio"] = variable(g, unflatten(-lam1.real / np.abs(lam1), grid), "1", "-Re(lambda)/|lambda|")
+        coords["form"] = xr.Variable("form", ["elastic", "dynamic"])
+    ds = xr.Dataset(data, coords=coords)
+    ds.attrs.update(_attrs(spec))
+    return ds
+
+
+def run(config: str | Path | dict, out: str | Path | None = None, progress: bool | None = None) -> xr.Dataset:
+    """Run a configuration (TOML path or dict) and return a labeled ``xarray.Dataset``.
+
+    Args:
+        config: the run description (see README, "Configuration").
+        out: optional NetCDF path; long runs write finished chunks next to it as they go, so an
+            interrupted run keeps its work and resumes when started again with the same config.
+        progress: show a progress bar (default: the config's ``run.progress``).
+    """
+    spec = config if isinstance(config, RunSpec) else load_config(config)
+    show = spec.run["progress"] if progress is None else progress
+    if spec.analysis == "frequency_response":
+        ds = _frequency_response(spec, Path(out) if out else None, show)
+    else:
+        ds = _statics(spec, natural=spec.analysis == "natural_frequency")
+    if out is not None:
+        to_netcdf(ds, out)
+    return ds

@@ -1,0 +1,342 @@
+"""TOML run configurations: parsing and validation (every error names its key and the fix).
+
+A config is a nested mapping (from a TOML file or a dict). Scalars of the model section and of
+``[excitation]`` given as lists become grid dimensions named after the key. This module only
+validates and normalizes; it builds no model objects.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import tomli_w
+
+from .._foam import TABLE1_A, TABLE1_ALPHA, TABLE1_K, DEFAULT_STRAIN_MAX
+from ..engine._sweep import DIRECTIONS
+
+
+class ConfigError(ValueError):
+    """A run configuration is invalid; the message names the key and how to fix it."""
+
+
+# --- schema ------------------------------------------------------------------------------------
+# Each entry: key -> (kind, default, unit/description, checker). kind: "float", "int", "bool",
+# "str", "floats" (list of floats), "grid_float" / "grid_bool" (scalar or list -> grid dim).
+def _positive(x):
+    return x > 0
+
+
+def _nonneg(x):
+    return x >= 0
+
+
+@dataclass(frozen=True)
+class Key:
+    kind: str
+    default: Any
+    unit: str
+    check: Any = None
+    rule: str = ""
+
+
+FOAM_KEYS = {
+    "k": Key("floats", list(TABLE1_K), "Pa", None, ""),
+    "a": Key("floats", list(TABLE1_A), "Pa", None, ""),
+    "alpha": Key("floats", list(TABLE1_ALPHA), "1/s", _positive, "> 0"),
+    "strain_max": Key("float", DEFAULT_STRAIN_MAX, "1", lambda x: 0 < x < 1, "in (0, 1)"),
+    "file": Key("str", None, "path to a TOML file with a [foam] table"),
+}
+
+FOAM_BLOCK_KEYS = {
+    "mass": Key("grid_float", 2.5, "kg", _positive, "> 0"),
+    "damping": Key("grid_float", 10.0, "N s/m", _nonneg, ">= 0"),
+    "viscoelastic": Key("grid_bool", False, "1"),
+    "area": Key("grid_float", 0.0762**2, "m^2", _positive, "> 0"),
+    "height": Key("grid_float", 0.0762, "m", _positive, "> 0"),
+}
+
+EXCITATION_KEYS = {
+    "accel_g": Key("grid_float", 0.1, "g (peak base acceleration, g = 9.81 m/s^2)", _positive, "> 0"),
+}
+
+SWEEP_KEYS = {
+    "freq_hz": Key("freqs", None, "Hz"),
+    "direction": Key("str", "independent", "", lambda d: d in DIRECTIONS, f"one of {DIRECTIONS}"),
+    "harmonics": Key("int", 3, "", lambda h: h >= 1, ">= 1"),
+}
+
+STEADY_KEYS = {
+    "transient_cycles": Key("float", 20.0, "periods", _nonneg, ">= 0"),
+    "transient_seconds": Key("float", 5.0, "s", _nonneg, ">= 0"),
+    "window_cycles": Key("int", 4, "periods", _positive, ">= 1"),
+    "max_windows": Key("int", 8, "", lambda n: n >= 2, ">= 2"),
+    "samples_per_cycle": Key("int", 64, "", lambda n: n >= 4, ">= 4"),
+    "tol": Key("float", 1e-4, "relative", _positive, "> 0"),
+    "atol_ss": Key("float", 1e-12, "output units", _nonneg, ">= 0"),
+    "rtol": Key("float", 1e-8, "relative", _positive, "> 0"),
+    "atol": Key("float", 1e-10, "state units", _positive, "> 0"),
+    "solver": Key("str", "tsit5", "", lambda s: s in ("tsit5", "dopri5", "dopri8"), "tsit5|dopri5|dopri8"),
+    "max_steps": Key("int", 200_000, "", _positive, ">= 1"),
+}
+
+ANALYSIS_KINDS = ("frequency_response", "equilibrium", "natural_frequency")
+ANALYSIS_KEYS = {
+    "kind": Key("str", "frequency_response", "", lambda k: k in ANALYSIS_KINDS, f"one of {ANALYSIS_KINDS}"),
+}
+
+RUN_KEYS = {
+    "chunk_size": Key("int", 64, "grid points per compiled batch", _positive, ">= 1"),
+    "progress": Key("bool", True, ""),
+}
+
+MODEL_SECTIONS = {"foam_block": FOAM_BLOCK_KEYS}
+TOP_KEYS = {"model", "foam", "excitation", "sweep", "steady_state", "analysis", "run", *MODEL_SECTIONS}
+
+
+@dataclass
+class RunSpec:
+    """A validated run: everything normalized to plain Python values in SI units (accel in g)."""
+
+    model: str
+    params: dict[str, Any]  # model section, lists kept only for grid dims
+    grid: dict[str, list]  # ordered grid dimensions -> coordinate values
+    foam: dict[str, Any]
+    freqs: list[float]
+    direction: str
+    harmonics: int
+    steady_state: dict[str, Any]
+    analysis: str
+    run: dict[str, Any]
+    raw: dict[str, Any] = field(default_factory=dict)
+    units: dict[str, str] = field(default_factory=dict)
+
+    def toml(self) -> str:
+        """The resolved configuration (defaults filled in) as TOML text."""
+        return tomli_w.dumps(self.raw)
+
+
+def _suggest(name: str, valid) -> str:
+    close = difflib.get_close_matches(name, list(valid), n=1)
+    hint = f" Did you mean '{close[0]}'?" if close else ""
+    return f"{hint} Valid keys: {', '.join(sorted(valid))}."
+
+
+def _check_keys(table: dict, schema, where: str):
+    if not isinstance(table, dict):
+        raise ConfigError(f"config section '{where}' must be a table, got {type(table).__name__}")
+    for k in table:
+        if k not in schema:
+            raise ConfigError(f"unknown config key '{where}.{k}'.{_suggest(k, schema)}")
+
+
+def _num(value, key, kind):
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ConfigError(f"config key '{key}' must be a number, got {value!r} ({type(value).__name__})")
+    if kind == "int":
+        if isinstance(value, float) and not value.is_integer():
+            raise ConfigError(f"config key '{key}' must be an integer, got {value!r}")
+        return int(value)
+    if not math.isfinite(value):
+        raise ConfigError(f"config key '{key}' must be finite, got {value!r}")
+    return float(value)
+
+
+def _validate_value(value, spec: Key, key: str):
+    def checked(x):
+        if spec.check is not None and not spec.check(x):
+            unit = f" {spec.unit}" if spec.unit and spec.unit != "1" else ""
+            raise ConfigError(f"config key '{key}' must be {spec.rule}{unit}, got {x!r}")
+        return x
+
+    if spec.kind in ("float", "int"):
+        return checked(_num(value, key, spec.kind))
+    if spec.kind == "bool":
+        if not isinstance(value, bool):
+            raise ConfigError(f"config key '{key}' must be true or false, got {value!r}")
+        return value
+    if spec.kind == "str":
+        if not isinstance(value, str):
+            raise ConfigError(f"config key '{key}' must be a string, got {value!r}")
+        return checked(value)
+    if spec.kind == "floats":
+        if not isinstance(value, list) or not value:
+            raise ConfigError(f"config key '{key}' must be a non-empty list of numbers ({spec.unit})")
+        return [checked(_num(v, f"{key}[{i}]", "float")) for i, v in enumerate(value)]
+    if spec.kind in ("grid_float", "grid_bool"):
+        sub = Key("bool" if spec.kind == "grid_bool" else "float", None, spec.unit, spec.check, spec.rule)
+        if isinstance(value, list):
+            if not value:
+                raise ConfigError(f"config key '{key}' is an empty list; give a value or a non-empty list")
+            vals = [_validate_value(v, sub, f"{key}[{i}]") for i, v in enumerate(value)]
+            if len(set(vals)) != len(vals):
+                raise ConfigError(f"config key '{key}' lists a value twice; grid coordinates must be unique")
+            return vals
+        return _validate_value(value, sub, key)
+    raise AssertionError(spec.kind)
+
+
+def _section(cfg: dict, name: str, schema: dict[str, Key]) -> dict:
+    table = cfg.get(name, {})
+    _check_keys(table, schema, name)
+    out = {}
+    for k, spec in schema.items():
+        if k in table:
+            out[k] = _validate_value(table[k], spec, f"{name}.{k}")
+        elif spec.default is not None:
+            out[k] = copy.deepcopy(spec.default)
+    return out
+
+
+def parse_freqs(value, key="sweep.freq_hz") -> list[float]:
+    """Frequencies (Hz) from a list or a {start, stop, step} table (stop included when on the grid)."""
+    if isinstance(value, dict):
+        _check_keys(value, {"start": 0, "stop": 0, "step": 0}, key)
+        missing = {"start", "stop", "step"} - set(value)
+        if missing:
+            raise ConfigError(f"config key '{key}' needs start, stop and step (Hz); missing {sorted(missing)}")
+        start, stop, step = (_num(value[k], f"{key}.{k}", "float") for k in ("start", "stop", "step"))
+        if step <= 0:
+            raise ConfigError(f"config key '{key}.step' must be > 0 Hz, got {step}")
+        if stop < start:
+            raise ConfigError(f"config key '{key}': stop ({stop}) must be >= start ({start})")
+        n = int(math.floor((stop - start) / step + 1e-9)) + 1
+        freqs = [round(start + i * step, 12) for i in range(n)]
+    elif isinstance(value, list) and value:
+        freqs = [_num(v, f"{key}[{i}]", "float") for i, v in enumerate(value)]
+    elif isinstance(value, int | float) and not isinstance(value, bool):
+        freqs = [float(value)]
+    else:
+        raise ConfigError(f"config key '{key}' must be a list of Hz or {{start, stop, step}}, got {value!r}")
+    bad = [f for f in freqs if not f > 0]
+    if bad:
+        raise ConfigError(f"config key '{key}': frequencies must be > 0 Hz, got {bad[0]!r}")
+    if len(set(freqs)) != len(freqs):
+        raise ConfigError(f"config key '{key}' lists a frequency twice")
+    return freqs
+
+
+def _resolve(path: str, base: Path | None) -> Path:
+    p = Path(path).expanduser()
+    if not p.is_absolute() and base is not None and (base / p).exists():
+        return base / p
+    return p
+
+
+def _foam(cfg: dict, base: Path | None) -> dict:
+    spec = cfg.get("foam", {})
+    if isinstance(spec, str):
+        spec = {"file": spec}
+    _check_keys(spec, FOAM_KEYS, "foam")
+    table = dict(spec)
+    if "file" in table:
+        path = _resolve(table.pop("file"), base)
+        if not path.exists():
+            raise ConfigError(f"config key 'foam.file': no such file {str(path)!r}")
+        with open(path, "rb") as fh:
+            loaded = tomllib.load(fh)
+        if "foam" not in loaded:
+            raise ConfigError(f"config key 'foam.file': {str(path)!r} has no [foam] table")
+        _check_keys(loaded["foam"], {k: v for k, v in FOAM_KEYS.items() if k != "file"}, f"foam ({path})")
+        table = {**loaded["foam"], **table}
+    out = _section({"foam": table}, "foam", {k: v for k, v in FOAM_KEYS.items() if k != "file"})
+    if len(out["a"]) != len(out["alpha"]):
+        raise ConfigError(
+            f"config keys 'foam.a' and 'foam.alpha' must have equal lengths, got {len(out['a'])} and "
+            f"{len(out['alpha'])}"
+        )
+    return out
+
+
+def load_config(config: str | Path | dict) -> RunSpec:
+    """Validate a run configuration given as a TOML path or a dict; return a :class:`RunSpec`."""
+    base = None
+    if isinstance(config, str | Path):
+        path = Path(config)
+        if not path.exists():
+            raise ConfigError(f"config file {str(path)!r} does not exist")
+        with open(path, "rb") as fh:
+            try:
+                cfg = tomllib.load(fh)
+            except tomllib.TOMLDecodeError as e:
+                raise ConfigError(f"config file {str(path)!r} is not valid TOML: {e}") from None
+        base = path.parent
+    elif isinstance(config, dict):
+        cfg = copy.deepcopy(config)
+    else:
+        raise ConfigError(f"config must be a path or a dict, got {type(config).__name__}")
+
+    for k in cfg:
+        if k not in TOP_KEYS:
+            raise ConfigError(f"unknown config key '{k}'.{_suggest(k, TOP_KEYS)}")
+    model = cfg.get("model")
+    if model is None:
+        raise ConfigError(f"config key 'model' is missing; set model = one of {sorted(MODEL_SECTIONS)}")
+    if model not in MODEL_SECTIONS:
+        raise ConfigError(f"config key 'model' = {model!r} is unknown; choose one of {sorted(MODEL_SECTIONS)}")
+    for other in MODEL_SECTIONS:
+        if other != model and other in cfg:
+            raise ConfigError(f"config section '{other}' does not apply to model = {model!r}; remove it")
+
+    schema = MODEL_SECTIONS[model]
+    params = _section(cfg, model, schema)
+    excitation = _section(cfg, "excitation", EXCITATION_KEYS)
+    analysis = _section(cfg, "analysis", ANALYSIS_KEYS)["kind"]
+    sweep_tab = cfg.get("sweep", {})
+    _check_keys(sweep_tab, SWEEP_KEYS, "sweep")
+    sweep = _section({"sweep": {k: v for k, v in sweep_tab.items() if k != "freq_hz"}}, "sweep", SWEEP_KEYS)
+    if analysis == "frequency_response":
+        if "freq_hz" not in sweep_tab:
+            raise ConfigError("config key 'sweep.freq_hz' is missing: give a list of Hz or {start, stop, step}")
+        freqs = parse_freqs(sweep_tab["freq_hz"])
+    else:
+        freqs = parse_freqs(sweep_tab["freq_hz"]) if "freq_hz" in sweep_tab else []
+    steady = _section(cfg, "steady_state", STEADY_KEYS)
+    if steady["samples_per_cycle"] <= 2 * sweep["harmonics"]:
+        raise ConfigError(
+            f"config key 'steady_state.samples_per_cycle' = {steady['samples_per_cycle']} must exceed "
+            f"2 x sweep.harmonics = {2 * sweep['harmonics']}"
+        )
+    run = _section(cfg, "run", RUN_KEYS)
+    foam = _foam(cfg, base)
+
+    grid: dict[str, list] = {}
+    units: dict[str, str] = {}
+    for k, v in params.items():
+        units[k] = schema[k].unit
+        if isinstance(v, list):
+            grid[k] = v
+    units["accel_g"] = "g"
+    if isinstance(excitation["accel_g"], list):
+        grid["accel_g"] = excitation["accel_g"]
+    params = {**params, "accel_g": excitation["accel_g"]}
+
+    raw = {
+        "model": model,
+        model: {k: v for k, v in params.items() if k != "accel_g"},
+        "foam": foam,
+        "excitation": excitation,
+        "sweep": {**sweep, "freq_hz": freqs},
+        "steady_state": steady,
+        "analysis": {"kind": analysis},
+        "run": run,
+    }
+    return RunSpec(
+        model=model,
+        params=params,
+        grid=grid,
+        foam=foam,
+        freqs=freqs,
+        direction=sweep["direction"],
+        harmonics=sweep["harmonics"],
+        steady_state=steady,
+        analysis=analysis,
+        run=run,
+        raw=raw,
+        units=units,
+    )
