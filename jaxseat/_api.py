@@ -93,7 +93,10 @@ def _frequency_response(spec: RunSpec, out: Path | None, progress: bool) -> xr.D
     dims = {
         "coeffs_re": ("direction", "freq_hz", "harmonic0"),
         "coeffs_im": ("direction", "freq_hz", "harmonic0"),
-        **{k: ("direction", "freq_hz") for k in ("converged", "status", "max_strain", "liftoff", "windows", "steps")},
+        **{
+            k: ("direction", "freq_hz")
+            for k in ("converged", "status", "max_strain", "liftoff", "windows", "steps")
+        },
     }
     parts = []
     bar = _progress(n_chunks, progress, "frequency response")
@@ -106,7 +109,7 @@ def _frequency_response(spec: RunSpec, out: Path | None, progress: bool) -> xr.D
             parts.append({k: v[valid] for k, v in store.load(i).items()})
             bar.update(1)
             continue
-        models = jax.tree.map(lambda x: x[idx], models_all)
+        models = jax.tree.map(lambda x, i=idx: x[i], models_all)
         accels = jnp.asarray(values["accel_g"][idx] * G)
         res = sweep_grid(models, accels, freqs, settings, spec.direction)
         c = np.asarray(res.coeffs[:, :, :, 0, :])
@@ -134,36 +137,56 @@ def _frequency_response(spec: RunSpec, out: Path | None, progress: bool) -> xr.D
     d3 = (*g, "direction", "freq_hz")
     coeffs = unflatten(flat["coeffs_re"] + 1j * flat["coeffs_im"], grid)
     strain_max = float(foam.strain_max)
-    base_amp = unflatten(values["accel_g"] * G, grid)[..., None, None] / (2 * np.pi * np.asarray(spec.freqs)) ** 2
+    base_amp = (
+        unflatten(values["accel_g"] * G, grid)[..., None, None] / (2 * np.pi * np.asarray(spec.freqs)) ** 2
+    )
     base_amp = np.broadcast_to(base_amp, unflatten(flat["status"], grid).shape)
     harm = np.arange(1, spec.harmonics + 1)
     ds = xr.Dataset(
         {
             "amplitude": variable(
-                (*d3, "harmonic"), np.abs(coeffs[..., 1:]), "m",
+                (*d3, "harmonic"),
+                np.abs(coeffs[..., 1:]),
+                "m",
                 "peak amplitude of harmonic h of the block displacement relative to equilibrium",
             ),
             "phase": variable(
-                (*d3, "harmonic"), np.angle(coeffs[..., 1:]), "rad",
+                (*d3, "harmonic"),
+                np.angle(coeffs[..., 1:]),
+                "rad",
                 "phase of harmonic h: x(t) ~ sum_h A_h cos(h w t + phase_h), t=0 at z'' upward zero crossing",
             ),
             "mean_offset": variable(d3, coeffs[..., 0].real, "m", "mean of the relative displacement"),
             "base_amplitude": variable(d3, base_amp, "m", "base displacement amplitude accel/omega^2"),
-            "converged": variable(d3, unflatten(flat["converged"], grid), "1", "two windows agreed within tol"),
+            "converged": variable(
+                d3, unflatten(flat["converged"], grid), "1", "two windows agreed within tol"
+            ),
             "status": variable(
-                d3, unflatten(flat["status"], grid), "1", "solver status code",
+                d3,
+                unflatten(flat["status"], grid),
+                "1",
+                "solver status code",
                 flag_meanings=" ".join(f"{k}={v.replace(' ', '_')}" for k, v in STATUS_MEANINGS.items()),
             ),
-            "max_strain": variable(d3, unflatten(flat["max_strain"], grid), "1", "largest foam strain in steady state"),
+            "max_strain": variable(
+                d3, unflatten(flat["max_strain"], grid), "1", "largest foam strain in steady state"
+            ),
             "strain_out_of_range": variable(
-                d3, unflatten(flat["max_strain"], grid) > strain_max, "1",
+                d3,
+                unflatten(flat["max_strain"], grid) > strain_max,
+                "1",
                 f"foam strain exceeded strain_max = {strain_max:g} (C1 extension used)",
             ),
             "liftoff_fraction": variable(
-                d3, unflatten(flat["liftoff"], grid), "1", "fraction of the period with the foam out of contact"
+                d3,
+                unflatten(flat["liftoff"], grid),
+                "1",
+                "fraction of the period with the foam out of contact",
             ),
             "windows": variable(d3, unflatten(flat["windows"], grid), "1", "analysis windows integrated"),
-            "solver_steps": variable(d3, unflatten(flat["steps"], grid), "1", "solver steps per steady state"),
+            "solver_steps": variable(
+                d3, unflatten(flat["steps"], grid), "1", "solver steps per steady state"
+            ),
         },
         coords={
             **coords_for(grid, spec.units),
@@ -211,11 +234,17 @@ def _statics(spec: RunSpec, natural: bool) -> xr.Dataset:
         lam1 = osc[np.arange(len(pick)), pick]
         f_dyn = np.abs(lam1) / (2 * np.pi)
         data["natural_frequency"] = variable(
-            (*g, "form"), unflatten(np.stack([f_el, f_dyn], -1), grid), "Hz",
-            "linearized natural frequency: elastic-only sqrt(k/m)/2pi, or |lambda|/2pi of the full state matrix",
+            (*g, "form"),
+            unflatten(np.stack([f_el, f_dyn], -1), grid),
+            "Hz",
+            "linearized natural frequency: elastic-only sqrt(k/m)/2pi, or |lambda|/2pi of the state matrix",
         )
-        data["damped_frequency"] = variable(g, unflatten(lam1.imag / (2 * np.pi), grid), "Hz", "Im(lambda)/2pi")
-        data["damping_ratio"] = variable(g, unflatten(-lam1.real / np.abs(lam1), grid), "1", "-Re(lambda)/|lambda|")
+        data["damped_frequency"] = variable(
+            g, unflatten(lam1.imag / (2 * np.pi), grid), "Hz", "Im(lambda)/2pi"
+        )
+        data["damping_ratio"] = variable(
+            g, unflatten(-lam1.real / np.abs(lam1), grid), "1", "-Re(lambda)/|lambda|"
+        )
         coords["form"] = xr.Variable("form", ["elastic", "dynamic"])
     ds = xr.Dataset(data, coords=coords)
     ds.attrs.update(_attrs(spec))

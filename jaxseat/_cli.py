@@ -38,7 +38,9 @@ def _cmd_reproduce(args) -> int:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="jaxseat", description=__doc__)
     parser.add_argument(
-        "--precision", choices=("float64", "float32"), default="float64",
+        "--precision",
+        choices=("float64", "float32"),
+        default="float64",
         help="floating-point precision (default float64; float32 error bounds are in the README)",
     )
     sub = parser.add_subparsers(dest="command", required=True)

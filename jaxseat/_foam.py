@@ -35,7 +35,9 @@ class FoamParams(eqx.Module):
     alpha: Float[Array, " N"]
     strain_max: Float[Array, ""]
 
-    def __init__(self, k: ArrayLike, a: ArrayLike, alpha: ArrayLike, strain_max: ArrayLike = DEFAULT_STRAIN_MAX):
+    def __init__(
+        self, k: ArrayLike, a: ArrayLike, alpha: ArrayLike, strain_max: ArrayLike = DEFAULT_STRAIN_MAX
+    ):
         self.k = jnp.asarray(k, dtype=float)
         self.a = jnp.asarray(a, dtype=float)
         self.alpha = jnp.asarray(alpha, dtype=float)
@@ -83,7 +85,7 @@ def elastic_stress(foam: FoamParams, eps: ArrayLike) -> Array:
     em = foam.strain_max
     inside = _poly(foam.k, jnp.clip(eps, 0.0, em))
     beyond = _poly(foam.k, em) + _poly_prime(foam.k, em) * (eps - em)
-    return jnp.where(eps <= 0.0, 0.0, jnp.where(eps <= em, inside, beyond))
+    return jnp.where(eps <= 0.0, 0.0, jnp.where(eps < em, inside, beyond))
 
 
 def tangent_modulus(foam: FoamParams, eps: ArrayLike) -> Array:
@@ -101,7 +103,7 @@ def energy_density(foam: FoamParams, eps: ArrayLike) -> Array:
     inside = _poly_energy(foam.k, jnp.clip(eps, 0.0, em))
     d = eps - em
     beyond = _poly_energy(foam.k, em) + _poly(foam.k, em) * d + 0.5 * _poly_prime(foam.k, em) * d**2
-    return jnp.where(eps <= 0.0, 0.0, jnp.where(eps <= em, inside, beyond))
+    return jnp.where(eps <= 0.0, 0.0, jnp.where(eps < em, inside, beyond))
 
 
 def in_contact(eps: ArrayLike) -> Bool[Array, "..."]:

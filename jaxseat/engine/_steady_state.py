@@ -184,10 +184,11 @@ def steady_state(
     model: SteadyStateModel,
     drive: Harmonic,
     y0: Float[Array, " n"] | None = None,
-    settings: SteadyStateSettings = SteadyStateSettings(),
+    settings: SteadyStateSettings | None = None,
     aux=None,
 ) -> SteadyState:
     """Periodic steady state of ``model`` under ``drive`` starting from ``y0`` (default: equilibrium)."""
+    settings = SteadyStateSettings() if settings is None else settings
     if aux is None:
         aux = model.prepare()
     y_eq = model.initial_state(aux)

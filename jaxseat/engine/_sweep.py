@@ -45,7 +45,7 @@ def sweep(
     model: SteadyStateModel,
     accel: Float[Array, ""],
     freqs: Float[Array, " F"],
-    settings: SteadyStateSettings = SteadyStateSettings(),
+    settings: SteadyStateSettings | None = None,
     direction: str = "independent",
 ) -> SteadyState:
     """Steady states of one model at peak base acceleration ``accel`` (m/s²) over ``freqs`` (Hz).
@@ -53,6 +53,7 @@ def sweep(
     Returns a :class:`SteadyState` whose leaves have leading dims (direction, freq), with the
     frequency axis always in the order of ``freqs`` (down sweeps are flipped back).
     """
+    settings = SteadyStateSettings() if settings is None else settings
     labels = direction_labels(direction)
     aux = model.prepare()
     if direction == "independent":

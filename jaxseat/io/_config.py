@@ -17,7 +17,7 @@ from typing import Any
 
 import tomli_w
 
-from .._foam import TABLE1_A, TABLE1_ALPHA, TABLE1_K, DEFAULT_STRAIN_MAX
+from .._foam import DEFAULT_STRAIN_MAX, TABLE1_A, TABLE1_ALPHA, TABLE1_K
 from ..engine._sweep import DIRECTIONS
 
 
@@ -148,10 +148,10 @@ def _num(value, key, kind):
 
 
 def _validate_value(value, spec: Key, key: str):
-    def checked(x):
+    def checked(x, where=key):
         if spec.check is not None and not spec.check(x):
             unit = f" {spec.unit}" if spec.unit and spec.unit != "1" else ""
-            raise ConfigError(f"config key '{key}' must be {spec.rule}{unit}, got {x!r}")
+            raise ConfigError(f"config key '{where}' must be {spec.rule}{unit}, got {x!r}")
         return x
 
     if spec.kind in ("float", "int"):
@@ -167,7 +167,7 @@ def _validate_value(value, spec: Key, key: str):
     if spec.kind == "floats":
         if not isinstance(value, list) or not value:
             raise ConfigError(f"config key '{key}' must be a non-empty list of numbers ({spec.unit})")
-        return [checked(_num(v, f"{key}[{i}]", "float")) for i, v in enumerate(value)]
+        return [checked(_num(v, f"{key}[{i}]", "float"), f"{key}[{i}]") for i, v in enumerate(value)]
     if spec.kind in ("grid_float", "grid_bool"):
         sub = Key("bool" if spec.kind == "grid_bool" else "float", None, spec.unit, spec.check, spec.rule)
         if isinstance(value, list):
@@ -199,7 +199,9 @@ def parse_freqs(value, key="sweep.freq_hz") -> list[float]:
         _check_keys(value, {"start": 0, "stop": 0, "step": 0}, key)
         missing = {"start", "stop", "step"} - set(value)
         if missing:
-            raise ConfigError(f"config key '{key}' needs start, stop and step (Hz); missing {sorted(missing)}")
+            raise ConfigError(
+                f"config key '{key}' needs start, stop and step (Hz); missing {sorted(missing)}"
+            )
         start, stop, step = (_num(value[k], f"{key}.{k}", "float") for k in ("start", "stop", "step"))
         if step <= 0:
             raise ConfigError(f"config key '{key}.step' must be > 0 Hz, got {step}")
@@ -278,7 +280,9 @@ def load_config(config: str | Path | dict) -> RunSpec:
     if model is None:
         raise ConfigError(f"config key 'model' is missing; set model = one of {sorted(MODEL_SECTIONS)}")
     if model not in MODEL_SECTIONS:
-        raise ConfigError(f"config key 'model' = {model!r} is unknown; choose one of {sorted(MODEL_SECTIONS)}")
+        raise ConfigError(
+            f"config key 'model' = {model!r} is unknown; choose one of {sorted(MODEL_SECTIONS)}"
+        )
     for other in MODEL_SECTIONS:
         if other != model and other in cfg:
             raise ConfigError(f"config section '{other}' does not apply to model = {model!r}; remove it")
@@ -292,7 +296,9 @@ def load_config(config: str | Path | dict) -> RunSpec:
     sweep = _section({"sweep": {k: v for k, v in sweep_tab.items() if k != "freq_hz"}}, "sweep", SWEEP_KEYS)
     if analysis == "frequency_response":
         if "freq_hz" not in sweep_tab:
-            raise ConfigError("config key 'sweep.freq_hz' is missing: give a list of Hz or {start, stop, step}")
+            raise ConfigError(
+                "config key 'sweep.freq_hz' is missing: give a list of Hz or {start, stop, step}"
+            )
         freqs = parse_freqs(sweep_tab["freq_hz"])
     else:
         freqs = parse_freqs(sweep_tab["freq_hz"]) if "freq_hz" in sweep_tab else []
