@@ -276,7 +276,13 @@ def test_nonlinear_vs_scipy(nl_grid, i, j):
     st = NL_SETTINGS
     assert nl_grid.status[i, 0, j] == js.STATUS_OK
     # the engine's cycle plan: whole transient periods, then `windows` windows
-    n_tr = max(np.ceil(st.transient_cycles), np.ceil(st.transient_seconds * f))
+    # (the transient also covers transient_time_constants x the slowest relaxation time:
+    # the oscillation envelope 2m/c and, with the Prony terms, the creep mode 1/min(alpha))
+    tau = max(
+        2 * mass / damping if damping > 0 else 0.0, 1 / min(np.asarray(js.table1().alpha)) if visco else 0.0
+    )
+    seconds = max(st.transient_seconds, st.transient_time_constants * tau)
+    n_tr = max(np.ceil(st.transient_cycles), np.ceil(seconds * f))
     n_periods = n_tr + int(nl_grid.windows[i, 0, j]) * st.window_cycles
     ref = NumpyBlock(mass, damping, visco)
     u, eps = ref.last_window(level * G, f, n_periods, st.window_cycles, st.samples_per_cycle)

@@ -78,6 +78,10 @@ class SteadyStateModel(eqx.Module):
         """Foam strains of the state (for range and lift-off monitoring)."""
         return jnp.zeros((0,))
 
+    def relaxation_time(self) -> Float[Array, ""]:
+        """Slowest decay time (s) of free motion about equilibrium; sets the minimum transient."""
+        return jnp.asarray(0.0)
+
     def strain_max(self) -> Float[Array, ""]:
         """Upper end of the foam's valid strain range."""
         return jnp.asarray(jnp.inf)

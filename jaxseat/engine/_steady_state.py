@@ -44,8 +44,13 @@ class SteadyStateSettings(eqx.Module):
     Attributes:
         harmonics: number H of harmonics extracted (1..H), plus the mean (h = 0).
         transient_cycles: minimum transient length in excitation periods.
-        transient_seconds: minimum transient length in seconds (s); the larger of the two applies,
-            rounded up to whole periods.
+        transient_seconds: minimum transient length in seconds (s); the largest of the three
+            lengths applies, rounded up to whole periods.
+        transient_time_constants: the transient also lasts at least this many of the model's
+            slowest relaxation time (``model.relaxation_time()``, s), e.g. the foam's creep mode.
+        continuation_cycles, continuation_seconds: transient of every continuation step after the
+            first (it starts from the previous frequency's steady state, so it needs far less);
+            the window test below still decides convergence.
         window_cycles: periods per analysis window N_p.
         max_windows: most windows tried before giving up on convergence (≥ 2).
         samples_per_cycle: samples n per period for the DFT (must exceed 2·H).
@@ -60,6 +65,9 @@ class SteadyStateSettings(eqx.Module):
     harmonics: int = eqx.field(static=True, default=3)
     transient_cycles: float = eqx.field(static=True, default=20.0)
     transient_seconds: float = eqx.field(static=True, default=5.0)
+    transient_time_constants: float = eqx.field(static=True, default=5.0)
+    continuation_cycles: float = eqx.field(static=True, default=4.0)
+    continuation_seconds: float = eqx.field(static=True, default=0.0)
     window_cycles: int = eqx.field(static=True, default=4)
     max_windows: int = eqx.field(static=True, default=8)
     samples_per_cycle: int = eqx.field(static=True, default=64)
@@ -82,8 +90,15 @@ class SteadyStateSettings(eqx.Module):
             raise ValueError("steady_state.max_windows must be >= 2 (two windows are compared)")
         if self.window_cycles < 1:
             raise ValueError("steady_state.window_cycles must be >= 1")
-        if self.transient_cycles < 0 or self.transient_seconds < 0:
-            raise ValueError("steady_state.transient_cycles and transient_seconds must be >= 0")
+        lengths = (
+            self.transient_cycles,
+            self.transient_seconds,
+            self.transient_time_constants,
+            self.continuation_cycles,
+            self.continuation_seconds,
+        )
+        if min(lengths) < 0:
+            raise ValueError("steady_state transient lengths (cycles, seconds, time constants) must be >= 0")
         if not (self.tol > 0 and self.rtol > 0 and self.atol > 0):
             raise ValueError("steady_state.tol, rtol and atol must be > 0")
         if self.solver not in _SOLVERS:
@@ -186,8 +201,12 @@ def steady_state(
     y0: Float[Array, " n"] | None = None,
     settings: SteadyStateSettings | None = None,
     aux=None,
+    continuing=False,
 ) -> SteadyState:
-    """Periodic steady state of ``model`` under ``drive`` starting from ``y0`` (default: equilibrium)."""
+    """Periodic steady state of ``model`` under ``drive`` starting from ``y0`` (default: equilibrium).
+
+    ``continuing`` (bool, may be traced) selects the shorter continuation transient.
+    """
     settings = SteadyStateSettings() if settings is None else settings
     if aux is None:
         aux = model.prepare()
@@ -199,7 +218,12 @@ def steady_state(
     npts = settings.window_cycles * n
     ts = jnp.arange(npts) * (period / n)
     t_window = settings.window_cycles * period
-    n_tr = jnp.maximum(math.ceil(settings.transient_cycles), jnp.ceil(settings.transient_seconds * f))
+    seconds = jnp.maximum(
+        settings.transient_seconds, settings.transient_time_constants * model.relaxation_time()
+    )
+    n_first = jnp.maximum(math.ceil(settings.transient_cycles), jnp.ceil(seconds * f))
+    n_cont = jnp.maximum(math.ceil(settings.continuation_cycles), jnp.ceil(settings.continuation_seconds * f))
+    n_tr = jnp.where(continuing, n_cont, n_first)
     strain_eq = model.strains(y_eq, aux)
 
     def window(y):
@@ -209,10 +233,12 @@ def steady_state(
         strains = jax.vmap(lambda yy: model.strains(yy, aux))(ys)
         return y_end, status, steps, coeffs, strains
 
-    if settings.transient_cycles == 0 and settings.transient_seconds == 0:
-        y_start, status0, steps0 = y0, jnp.asarray(STATUS_OK), jnp.asarray(0)
-    else:
-        _, y_start, status0, steps0 = integrate(model, drive, y0, n_tr * period, settings, aux)
+    # A non-finite start (e.g. no equilibrium) is flagged at once instead of burning max_steps,
+    # which under vmap would hold up the whole batch.
+    bad_start = ~(jnp.all(jnp.isfinite(y0)) & jnp.all(jnp.isfinite(strain_eq)))
+    t_tr = jnp.where(bad_start, 0.0, n_tr * period)
+    _, y_start, status0, steps0 = integrate(model, drive, y0, t_tr, settings, aux)
+    status0 = jnp.where(bad_start, STATUS_NONFINITE, status0)
 
     n_out = len(model.output_names)
     n_el = strain_eq.shape[0]

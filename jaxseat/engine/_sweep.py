@@ -31,13 +31,14 @@ def direction_labels(direction: str) -> tuple[str, ...]:
 def _continuation(model, accel, freqs, settings, aux) -> SteadyState:
     y_eq = model.initial_state(aux)
 
-    def step(y, f):
-        ss = steady_state(model, Harmonic(f, accel), y, settings, aux)
+    def step(y, xs):
+        f, i = xs
+        ss = steady_state(model, Harmonic(f, accel), y, settings, aux, continuing=i > 0)
         # A failed point restarts the next one from equilibrium instead of propagating NaN.
         y_next = jnp.where(ss.status == STATUS_OK, ss.y_end, y_eq)
         return y_next, ss
 
-    _, out = jax.lax.scan(step, y_eq, freqs)
+    _, out = jax.lax.scan(step, y_eq, (freqs, jnp.arange(freqs.shape[0])))
     return out
 
 
@@ -81,6 +82,8 @@ def sweep_grid(
 ) -> SteadyState:
     """:func:`sweep` vmapped over a batch of models (leading axis of every array leaf) and levels.
 
-    Leaves of the result have leading dims (batch, direction, freq).
+    Every array leaf of ``models`` must carry the batch axis; build a batch by vmapping the
+    constructor, e.g. ``jax.vmap(lambda m: FoamBlock(m, 10.0))(masses)``. Leaves of the result
+    have leading dims (batch, direction, freq).
     """
     return jax.vmap(lambda m, a: sweep(m, a, freqs, settings, direction))(models, accels)

@@ -74,6 +74,9 @@ SWEEP_KEYS = {
 STEADY_KEYS = {
     "transient_cycles": Key("float", 20.0, "periods", _nonneg, ">= 0"),
     "transient_seconds": Key("float", 5.0, "s", _nonneg, ">= 0"),
+    "transient_time_constants": Key("float", 5.0, "model relaxation times", _nonneg, ">= 0"),
+    "continuation_cycles": Key("float", 4.0, "periods", _nonneg, ">= 0"),
+    "continuation_seconds": Key("float", 0.0, "s", _nonneg, ">= 0"),
     "window_cycles": Key("int", 4, "periods", _positive, ">= 1"),
     "max_windows": Key("int", 8, "", lambda n: n >= 2, ">= 2"),
     "samples_per_cycle": Key("int", 64, "", lambda n: n >= 4, ">= 4"),

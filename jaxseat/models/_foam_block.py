@@ -112,6 +112,15 @@ class FoamBlock(SteadyStateModel):
     def strains(self, y, aux) -> Float[Array, " 1"]:
         return (aux - y[0] / self.height)[None]
 
+    def relaxation_time(self) -> Float[Array, ""]:
+        """max(2m/c, 1/min α_i if viscoelastic) in s: the envelope decay of the damped
+        oscillation and the foam's slowest creep mode (α₂ = 0.1026 1/s gives 9.7 s)."""
+        mech = jnp.where(
+            self.damping > 0, 2 * self.mass / jnp.where(self.damping > 0, self.damping, 1.0), 0.0
+        )
+        creep = jnp.where(self.viscoelastic > 0, 1.0 / jnp.min(self.foam.alpha), 0.0)
+        return jnp.maximum(mech, creep)
+
     def strain_max(self) -> Float[Array, ""]:
         return self.foam.strain_max
 
