@@ -1,0 +1,367 @@
+"""Regenerate the seed paper's foam-block figures (Figs. 1, 6, 7, 8(a–c), 9(a–d)) with jaxseat.
+
+``jaxseat reproduce --out DIR`` (or :func:`reproduce`) writes, per figure, a PNG, the NetCDF data
+behind it and the resolved TOML config of the run that produced it. Figs. 8 and 9 come in both foam
+modes (MODEL.md §3):
+
+- ``elastic``: the Table 1 polynomial plus a linear damper (``viscoelastic = false``). This is the
+  model whose curves match the paper's.
+- ``viscoelastic``: the full foam law with the two Prony terms.
+
+Figs. 6 and 7 show both modes in one figure each: the static compression does not depend on the
+mode, and Fig. 7 draws the elastic-only and the dynamic (Prony) natural frequency side by side.
+Fig. 1 is the foam law itself (Table 1) in the paper's cyclic test.
+
+The damper c of the foam-block runs is not published. We use c = 15 N s/m: in a scan of
+c = 2.5 … 20 N s/m (2.5 kg, 0.05 Hz grid) it is the value, within the 10–20 N s/m of MODEL.md §3,
+at which the elastic model puts the 0.2 g resonance at the paper's 2.8 Hz while keeping the 0.01 g
+peak at 3.5 Hz (c = 13.5 does too; c = 10 gives 3.05–3.25 Hz with a jump). The elastic runs also
+carry c = 10 N s/m (the project's default) as a second grid value, reported beside it.
+
+All runs go through :func:`jaxseat.run`, so every NetCDF file has its config in ``attrs["config"]``.
+This module does not change JAX's global configuration; the CLI enables float64 before calling it.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from . import _plots
+from ._api import foam_from_spec, run
+from ._cyclic import cyclic_test
+from .io._config import load_config
+from .io._results import to_netcdf
+
+MASSES = (1.0, 1.5, 1.83, 2.5)  # kg, the paper's four riding masses (Fig. 6)
+LEVELS = (0.01, 0.1, 0.2)  # g, peak base acceleration (Fig. 8)
+DAMPING = 15.0  # N s/m, see the module docstring
+DAMPING_ALT = 10.0  # N s/m, the project default, run beside DAMPING in the elastic mode
+FREQ_HZ = {"start": 0.2, "stop": 8.0, "step": 0.1}  # the paper plots 0–8 Hz; f must be > 0
+MODES = {"elastic": False, "viscoelastic": True}
+
+# Steady-state plan per foam mode (MODEL.md §4), checked on the Fig. 8/9 grid at c = 15 N s/m.
+# The first frequency of a continuation sweep integrates the full transient; every later one starts
+# from the previous steady state and integrates the continuation transient, then windows until two
+# agree.
+# - elastic: mechanical transients decay at c/2m >= 3 1/s; 10 s first, the engine's default
+#   continuation transient (4 periods) after.
+# - viscoelastic: the Prony terms add a creep mode of 8–28 s (28 s at 1.83 kg, where the foam is
+#   softest) that moves the mean offset whenever the amplitude changes: 60 s first, 20 s per
+#   continuation step, up to 32 windows.
+# Against reference runs with 150 s (viscoelastic) / 40 s (elastic) of transient at every
+# frequency and rtol = 1e-8, the harmonic amplitudes agree to < 7e-4 (viscoelastic, worst near
+# the 1.5 kg fold at 6.7–6.9 Hz) / < 4e-5 (elastic) of the curve's peak; every point converges.
+# rtol = 1e-6 changes the amplitudes by < 2e-5 of the peak against the default 1e-8.
+# Two runs (one per mode, each with its own plan) beat one run with viscoelastic = [false, true]:
+# a vmapped batch costs in proportion to its size, so the elastic half would pay for the
+# viscoelastic transient (measured 71 s for the joint run vs 20 s + 39 s at equal plans).
+STEADY = {
+    "elastic": {"transient_seconds": 10.0, "max_windows": 32, "rtol": 1e-6},
+    "viscoelastic": {
+        "transient_seconds": 60.0,
+        "continuation_seconds": 20.0,
+        "max_windows": 32,
+        "rtol": 1e-6,
+    },
+}
+
+
+# --- configs -----------------------------------------------------------------------------------
+def frequency_response_config(mode: str) -> dict:
+    """The one frequency-response run behind Figs. 8 and 9 for a foam mode."""
+    damping = [DAMPING_ALT, DAMPING] if mode == "elastic" else DAMPING
+    return {
+        "model": "foam_block",
+        "foam_block": {"mass": list(MASSES), "damping": damping, "viscoelastic": MODES[mode]},
+        "excitation": {"accel_g": list(LEVELS)},
+        "sweep": {"freq_hz": dict(FREQ_HZ), "direction": "both", "harmonics": 3},
+        "steady_state": dict(STEADY[mode]),
+        "analysis": {"kind": "frequency_response"},
+        "run": {"progress": False},
+    }
+
+
+def natural_frequency_config() -> dict:
+    """Statics and linearized natural frequencies over a dense mass list (Figs. 6 and 7)."""
+    # 0.02 kg steps where the compression changes fast (below 3 kg), 0.1 kg up to 14 kg (the foam
+    # carries at most ~14.3 kg at strain_max = 0.7).
+    fine = np.arange(0.2, 3.0 - 1e-9, 0.02)
+    coarse = np.arange(3.0, 14.0 + 1e-9, 0.1)
+    dense = np.round(np.concatenate([fine, coarse]), 6).tolist()
+    masses = sorted(set(dense) | set(MASSES))  # grid coordinates must be unique
+    return {
+        "model": "foam_block",
+        "foam_block": {"mass": masses, "damping": DAMPING, "viscoelastic": [False, True]},
+        "analysis": {"kind": "natural_frequency"},
+        "run": {"progress": False},
+    }
+
+
+# --- measurements ------------------------------------------------------------------------------
+def _f(x) -> float:
+    return round(float(x), 6)
+
+
+def _peak(a: xr.DataArray) -> dict:
+    """Global maximum of a 1-D amplitude curve over freq_hz: {freq_hz, amp_mm}."""
+    if not np.isfinite(a.values).any():
+        return {"freq_hz": None, "amp_mm": None}
+    i = int(np.nanargmax(a.values))
+    return {"freq_hz": _f(a["freq_hz"][i]), "amp_mm": _f(a.values[i] * 1e3)}
+
+
+def _local_peak(a: xr.DataArray, lo: float, hi: float) -> dict:
+    """Largest interior local maximum of ``a`` with lo <= f <= hi (None if the curve is monotone there)."""
+    f = a["freq_hz"].values
+    v = a.values
+    best = None
+    for i in range(1, len(v) - 1):
+        if lo <= f[i] <= hi and v[i] > v[i - 1] and v[i] >= v[i + 1] and (best is None or v[i] > v[best]):
+            best = i
+    if best is None:
+        return {"freq_hz": None, "amp_mm": None}
+    return {"freq_hz": _f(f[best]), "amp_mm": _f(v[best] * 1e3)}
+
+
+def _quality(ds: xr.Dataset) -> dict:
+    return {
+        "points": int(ds["converged"].size),
+        "converged_fraction": _f(ds["converged"].astype(bool).mean()),
+        "failed": int((ds["status"] != 0).sum()),
+        "max_strain": _f(ds["max_strain"].max()),
+        "strain_out_of_range_points": int(ds["strain_out_of_range"].astype(bool).sum()),
+        "max_liftoff_fraction": _f(ds["liftoff_fraction"].max()),
+        "wall_time_s": _f(ds.attrs.get("wall_time_s", np.nan)),
+    }
+
+
+def measure_response(ds: xr.Dataset) -> dict:
+    """Key numbers of Figs. 8 and 9 from one frequency-response dataset (dims mass, accel_g, ...).
+
+    - ``fig8``: 2.5 kg: harmonic-1 peak per level and sweep direction; at 0.1 g the harmonic-1
+      local peak in the superharmonic window 0.35–0.65 × (0.01 g peak frequency) and harmonic 2
+      there.
+    - ``fig9``: per mass at 0.2 g and per direction: harmonic-1 peak (and the 0.01 g peak it moved
+      from), local peaks of harmonics 1–3 near half the 0.2 g peak frequency (0.35–0.65 ×) and of
+      harmonic 3 near a third of it (0.25–0.42 ×).
+    - ``hysteresis``: per mass and level, the largest harmonic-1 difference between the up and
+      down sweeps, and the frequency span where they differ by more than 1 % of the peak.
+    """
+    amp = ds["amplitude"]
+    out: dict = {"fig8": {}, "fig9": {}}
+    a25 = amp.sel(mass=2.5)
+    for g in LEVELS:
+        out["fig8"][f"{g:g}g"] = {
+            d: _peak(a25.sel(accel_g=g, direction=d, harmonic=1)) for d in ("up", "down")
+        }
+    f_lin = out["fig8"]["0.01g"]["up"]["freq_hz"]
+    sup = {}
+    for d in ("up", "down"):
+        a1 = a25.sel(accel_g=0.1, direction=d, harmonic=1)
+        lp = _local_peak(a1, 0.35 * f_lin, 0.65 * f_lin)
+        h2 = a25.sel(accel_g=0.1, direction=d, harmonic=2)
+        lp["h2_amp_mm_there"] = None if lp["freq_hz"] is None else _f(h2.sel(freq_hz=lp["freq_hz"]) * 1e3)
+        lp["h2_local_peak"] = _local_peak(h2, 0.35 * f_lin, 0.65 * f_lin)
+        sup[d] = lp
+    out["fig8"]["superharmonic_0.1g"] = sup
+    out["hysteresis"] = {}
+    for m in MASSES:
+        for g in LEVELS:
+            a1 = amp.sel(mass=m, accel_g=g, harmonic=1)
+            diff = np.abs(a1.sel(direction="up") - a1.sel(direction="down"))
+            apart = diff["freq_hz"].values[(diff > 0.01 * a1.max()).values]
+            out["hysteresis"][f"{m:g}kg_{g:g}g"] = {
+                "max_up_down_diff_mm": _f(diff.max() * 1e3),
+                "branches_differ_hz": [_f(apart.min()), _f(apart.max())] if apart.size else None,
+            }
+    for m in MASSES:
+        row = {}
+        for d in ("up", "down"):
+            a = amp.sel(mass=m, accel_g=0.2, direction=d)
+            p = _peak(a.sel(harmonic=1))
+            low = _peak(amp.sel(mass=m, accel_g=0.01, direction=d, harmonic=1))
+            fp = p["freq_hz"]
+            row[d] = {
+                "peak_0.2g": p,
+                "peak_0.01g": low,
+                "shift_hz": None if fp is None else _f(fp - low["freq_hz"]),
+                "half": {f"h{h}": _local_peak(a.sel(harmonic=h), 0.35 * fp, 0.65 * fp) for h in (1, 2, 3)},
+                "third_h3": _local_peak(a.sel(harmonic=3), 0.25 * fp, 0.42 * fp),
+            }
+        out["fig9"][f"{m:g}kg"] = row
+    return out
+
+
+# --- writing -----------------------------------------------------------------------------------
+def _write_config(ds: xr.Dataset, path: Path, note: str) -> Path:
+    path.write_text(f"# {note}\n{ds.attrs['config']}")
+    return path
+
+
+def _write(ds: xr.Dataset, stem: Path, note: str) -> None:
+    ds = ds.copy()
+    ds.attrs["selection"] = note
+    to_netcdf(ds, stem.with_suffix(".nc"))
+    _write_config(ds, stem.with_suffix(".toml"), f"resolved config of the run behind {stem.name}: {note}")
+
+
+def _panel_title(letter: str, text: str) -> str:
+    return f"({letter}) {text}"
+
+
+def reproduce(outdir: Path, progress: bool = True) -> dict:
+    """Write Figs. 1, 6, 7, 8(a–c) and 9(a–d) (PNG + NetCDF + TOML) into ``outdir``.
+
+    Returns the key numbers (also written to ``outdir/summary.json``): compressions, natural
+    frequencies, the Fig. 8/9 peaks and harmonic observations per foam mode, and the convergence
+    record of every sweep.
+    """
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    t_start = time.perf_counter()
+
+    def log(msg: str, t0: float):
+        if progress:
+            print(f"[reproduce] {msg}  ({time.perf_counter() - t0:.1f} s)", flush=True)
+
+    summary: dict = {"damping_N_s_per_m": DAMPING, "damping_alt_N_s_per_m": DAMPING_ALT}
+
+    # Fig. 1: the Table 1 foam law in the paper's cyclic test (3 cycles, 0.0043 1/s, to 66.7 %).
+    t0 = time.perf_counter()
+    spec = load_config(natural_frequency_config())
+    foam = foam_from_spec(spec)
+    rate, peak, cycles = 0.0043, 0.667, 3
+    test = cyclic_test(foam, strain_rate=rate, strain_peak=peak, cycles=cycles)
+    ds1 = xr.Dataset(
+        {
+            "strain": ("time", np.asarray(test.strain), {"units": "1", "long_name": "compressive strain"}),
+            "stress": ("time", np.asarray(test.stress), {"units": "Pa", "long_name": "total stress (>= 0)"}),
+            "elastic_stress": ("time", np.asarray(test.elastic), {"units": "Pa", "long_name": "sigma_e"}),
+            "cycle": ("time", np.asarray(test.cycle, dtype=np.int32), {"units": "1"}),
+            "loading": ("time", np.asarray(test.loading), {"units": "1"}),
+        },
+        coords={"time": ("time", np.asarray(test.time), {"units": "s"})},
+        attrs={
+            "figure": "Fig. 1: cyclic compression test of the Table 1 foam law (jaxseat.cyclic_test)",
+            "strain_rate_per_s": rate,
+            "strain_peak": peak,
+            "cycles": cycles,
+            "config": spec.toml(),
+        },
+    )
+    to_netcdf(ds1, outdir / "fig01.nc")
+    _write_config(
+        ds1, outdir / "fig01.toml", "foam law used by fig01 ([foam] table; cyclic test settings in fig01.nc)"
+    )
+    _plots.plot_cyclic(
+        test,
+        outdir / "fig01.png",
+        title=f"Fig. 1: Table 1 foam law, {cycles} cycles to {peak * 100:.1f} % at {rate} 1/s",
+    )
+    top = test.stress.max()
+    summary["fig1"] = {
+        "peak_stress_kPa": _f(top / 1e3),
+        "cycle1_peak_kPa": _f(test.stress[test.cycle == 0].max() / 1e3),
+    }
+    log("fig01.png  cyclic stress-strain loops", t0)
+
+    # Figs. 6 and 7: statics and linearized natural frequencies, both modes in one run.
+    t0 = time.perf_counter()
+    nat = run(natural_frequency_config(), progress=False)
+    comp = nat["compression"].sel(viscoelastic=False)
+    _write(
+        nat[["compression", "equilibrium_height", "static_force"]].sel(viscoelastic=False),
+        outdir / "fig06",
+        "compression at viscoelastic = false (identical for true: Prony states rest at 0)",
+    )
+    _plots.plot_compression(
+        nat, MASSES, outdir / "fig06.png", title="Fig. 6: static compression vs block mass"
+    )
+    log("fig06.png  compression vs mass", t0)
+    t0 = time.perf_counter()
+    _write(nat, outdir / "fig07", "all masses and both foam modes")
+    _plots.plot_natural_frequency(
+        nat,
+        MASSES,
+        outdir / "fig07.png",
+        title=f"Fig. 7: linearized natural frequency (c = {DAMPING:g} N s/m)",
+    )
+    fn = nat["natural_frequency"]
+    summary["fig6_compression_pct"] = {f"{m:g}kg": _f(comp.sel(mass=m) * 100) for m in MASSES}
+    summary["fig7_natural_frequency_hz"] = {
+        f"{m:g}kg": {
+            "elastic_only": _f(fn.sel(mass=m, viscoelastic=False, form="elastic")),
+            "dynamic_elastic_mode": _f(fn.sel(mass=m, viscoelastic=False, form="dynamic")),
+            "dynamic_viscoelastic_mode": _f(fn.sel(mass=m, viscoelastic=True, form="dynamic")),
+            "damped_viscoelastic_mode": _f(nat["damped_frequency"].sel(mass=m, viscoelastic=True)),
+        }
+        for m in MASSES
+    }
+    summary["capacity_mass_range_kg"] = [_f(nat["mass"].min()), _f(nat["mass"].max())]
+    log("fig07.png  natural frequency vs mass", t0)
+
+    # Figs. 8 and 9: one frequency-response run per foam mode, sliced per figure.
+    for mode, visc in MODES.items():
+        t0 = time.perf_counter()
+        ds = run(frequency_response_config(mode), progress=False)
+        log(
+            f"frequency response, {mode} ({ds.sizes['mass'] * ds.sizes['accel_g']} cases x 2 sweeps x "
+            f"{ds.sizes['freq_hz']} frequencies)",
+            t0,
+        )
+        t0 = time.perf_counter()
+        f_form = "dynamic" if visc else "elastic"
+        fn_mode = fn.sel(viscoelastic=visc, form=f_form)
+        variants = [(DAMPING, "")]
+        if "damping" in ds.dims:
+            variants.append((DAMPING_ALT, f"_c{DAMPING_ALT:g}"))
+        mode_label = "elastic + damper (viscoelastic = false)" if not visc else "viscoelastic (Prony terms)"
+        for c, suffix in variants:
+            d = ds.sel(damping=c) if "damping" in ds.dims else ds
+            tag = f"{mode}{suffix}"
+            d8 = d.sel(mass=2.5)
+            _write(d8, outdir / f"fig08_{tag}", f"mass = 2.5 kg, damping = {c:g} N s/m")
+            f25 = float(fn_mode.sel(mass=2.5))
+            panels = [
+                (_panel_title(letter, f"2.5 kg, {g:g} g"), d8.sel(accel_g=g), f25)
+                for letter, g in zip("abc", LEVELS, strict=True)
+            ]
+            _plots.plot_response_panels(
+                panels,
+                outdir / f"fig08_{tag}.png",
+                f"Fig. 8: 2.5 kg riding mass, {mode_label}, c = {c:g} N s/m",
+                ncols=3,
+                fn_label=f"linearized f_n ({f_form})",
+            )
+            d9 = d.sel(accel_g=0.2)
+            _write(d9, outdir / f"fig09_{tag}", f"accel_g = 0.2, damping = {c:g} N s/m")
+            panels = [
+                (_panel_title(letter, f"{m:g} kg, 0.2 g"), d9.sel(mass=m), float(fn_mode.sel(mass=m)))
+                for letter, m in zip("abcd", MASSES, strict=True)
+            ]
+            _plots.plot_response_panels(
+                panels,
+                outdir / f"fig09_{tag}.png",
+                f"Fig. 9: 0.2 g base acceleration, {mode_label}, c = {c:g} N s/m",
+                ncols=2,
+                fn_label=f"linearized f_n ({f_form})",
+            )
+            summary[tag] = {"quality": _quality(d), **measure_response(d)}
+            summary[tag]["quality"]["wall_time_s"] = _f(ds.attrs.get("wall_time_s", np.nan))
+        log(
+            f"fig08_{mode}.png, fig09_{mode}.png  "
+            f"(converged {summary[mode]['quality']['converged_fraction']:.4f}, "
+            f"failed {summary[mode]['quality']['failed']})",
+            t0,
+        )
+
+    summary["wall_time_s"] = _f(time.perf_counter() - t_start)
+    (outdir / "summary.json").write_text(json.dumps(summary, indent=1))
+    if progress:
+        print(f"[reproduce] done: {outdir}  ({summary['wall_time_s']:.1f} s)", flush=True)
+    return summary
