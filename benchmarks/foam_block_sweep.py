@@ -12,7 +12,8 @@ frequencies 0.5, 0.6, ..., 8.0 Hz, continuation sweeps up AND down (``direction=
 Baseline: a plain-Python loop over ``scipy.integrate.solve_ivp`` on the same equations (state
 [u, v, s1, s2] as in ``FoamBlock.vector_field``), the same integrator family and tolerances (RK45,
 Dormand–Prince 5(4), vs jaxseat's Tsit5 5(4); same rtol/atol and first step T/32) and the same cycle
-plan: a transient of max(ceil(transient_cycles), ceil(transient_seconds·f)) periods, then windows of
+plan: a transient (the first point of a sweep: max(transient_cycles, f·max(transient_seconds,
+transient_time_constants·τ)) periods; later continuation points: continuation_cycles), then windows of
 ``window_cycles`` periods sampled at ``samples_per_cycle`` points per period, DFT harmonics 0..H, until
 two successive windows agree (the engine's rule) or ``max_windows`` is reached.
 
@@ -58,6 +59,9 @@ CASES = ((2.5, 0.01), (2.5, 0.1), (2.5, 0.2), (1.0, 0.2), (1.5, 0.2), (1.83, 0.2
 FREQS_FULL = np.round(np.arange(5, 81) * 0.1, 10)  # 0.5 ... 8.0 Hz, step 0.1 Hz
 FREQS_QUICK = np.array([0.5, 3.0, 5.5, 8.0])
 DIRECTIONS = ("up", "down")  # jaxseat's order for direction="both"
+# The same integrator family on both sides: Dormand–Prince 5(4) / Tsit5 5(4) and 8(5,3).
+SCIPY_METHOD = {"tsit5": "RK45", "dopri5": "RK45", "dopri8": "DOP853"}
+STAGES = {"RK45": 6, "DOP853": 12}
 TARGET_RATIO = 30.0  # jaxseat / scipy throughput after compile, from the issue
 ACCURACY_LIMIT = 1e-3  # smoke-test failure threshold on the harmonic-1 amplitude difference
 
@@ -137,17 +141,31 @@ def harmonics_np(x: np.ndarray, n: int, harmonics: int) -> np.ndarray:
     return (weight * basis) @ x
 
 
-def scipy_steady_state(block: NumpyFoamBlock, freq: float, accel: float, y0, st):
-    """One steady state with the engine's cycle plan; returns (X_h of u, y_end, windows, steps, ok, conv)."""
+def scipy_steady_state(block: NumpyFoamBlock, freq: float, accel: float, y0, st, continuing: bool):
+    """One steady state with the engine's cycle plan; returns (X_h of u, y_end, windows, steps, ok, conv).
+
+    Transient: a continuation step (not the first of a sweep) uses max(continuation_cycles,
+    continuation_seconds·f) periods; otherwise max(transient_cycles, f·max(transient_seconds,
+    transient_time_constants·τ)) with τ = max(2m/c, 1/min α if viscoelastic), as in the engine.
+    """
     period = 1.0 / freq
     rhs = block.rhs(accel, 2.0 * math.pi * freq)
-    kw = dict(method="RK45", rtol=st.rtol, atol=st.atol, first_step=period / 32.0)
+    method = SCIPY_METHOD[st.solver]
+    kw = dict(method=method, rtol=st.rtol, atol=st.atol, first_step=period / 32.0)
     steps = 0
     y = np.asarray(y0, dtype=float)
-    n_tr = max(math.ceil(st.transient_cycles), math.ceil(st.transient_seconds * freq))
+    if continuing:
+        n_tr = max(math.ceil(st.continuation_cycles), math.ceil(st.continuation_seconds * freq))
+    else:
+        tau = max(
+            2 * block.mass / block.damping if block.damping > 0 else 0.0,
+            1 / min(block.alpha) if block.visco > 0 else 0.0,
+        )
+        seconds = max(st.transient_seconds, st.transient_time_constants * tau)
+        n_tr = max(math.ceil(st.transient_cycles), math.ceil(seconds * freq))
     if n_tr > 0:
         sol = solve_ivp(rhs, (0.0, n_tr * period), y, **kw)
-        steps += (sol.nfev - 1) // 6  # RK45: 6 evaluations per attempted step, +1 at the start
+        steps += (sol.nfev - 1) // STAGES[method]  # evaluations per attempted step, +1 at the start
         if sol.status != 0:
             return None, y, 0, steps, False, False
         y = sol.y[:, -1]
@@ -157,7 +175,7 @@ def scipy_steady_state(block: NumpyFoamBlock, freq: float, accel: float, y0, st)
     cur = np.full(st.harmonics + 1, np.nan + 0j)
     for j in range(st.max_windows):
         sol = solve_ivp(rhs, (0.0, t_window), y, t_eval=t_eval, **kw)
-        steps += (sol.nfev - 1) // 6
+        steps += (sol.nfev - 1) // STAGES[method]
         if sol.status != 0:
             return None, y, j + 1, steps, False, False
         coeffs = harmonics_np(sol.y[0, :-1], n, st.harmonics)
@@ -222,6 +240,12 @@ def main(argv=None) -> int:
     p.add_argument("--quick", action="store_true", help="smoke run: 4 frequencies, 1 timed repeat")
     p.add_argument("--viscoelastic", action="store_true", help="keep the Prony terms (full foam model)")
     p.add_argument(
+        "--solver",
+        default="tsit5",
+        choices=sorted(SCIPY_METHOD),
+        help="jaxseat solver; scipy uses the same family (tsit5/dopri5 -> RK45, dopri8 -> DOP853)",
+    )
+    p.add_argument(
         "--scipy-fraction",
         type=float,
         default=None,
@@ -241,7 +265,7 @@ def main(argv=None) -> int:
     freqs = jnp.asarray(freqs_np)
     visco = bool(args.viscoelastic)
     models = jax.vmap(lambda m: jaxseat.FoamBlock(m, DAMPING, viscoelastic=visco))(masses)
-    st = jaxseat.SteadyStateSettings()
+    st = jaxseat.SteadyStateSettings(solver=args.solver)
     n_cases, n_freq = len(CASES), len(freqs_np)
     n_points = n_cases * 2 * n_freq
 
@@ -337,7 +361,7 @@ def main(argv=None) -> int:
         eps0_jax = np.asarray(jax.vmap(lambda m: m.equilibrium_strain())(models))
         eps0_err = max(abs(blk.eps0 - float(e)) for blk, e in zip(blocks, eps0_jax, strict=True))
         subset = scipy_subset(n_cases, n_freq, fraction)
-        print(f"\n-- scipy solve_ivp(RK45) loop on {len(subset)}/{n_points} points --")
+        print(f"\n-- scipy solve_ivp({SCIPY_METHOD[st.solver]}) loop on {len(subset)}/{n_points} points --")
         print(
             f"numpy RHS vs FoamBlock.vector_field: max rel diff {rhs_err:.1e}; "
             f"equilibrium strain diff {eps0_err:.1e}"
@@ -359,7 +383,9 @@ def main(argv=None) -> int:
                             y0 = y_end_jax[b, d, prev] if status[b, d, prev] == 0 else y_eq
                             seeded += 1
                         f = float(freqs_np[i])
-                        c, y_end, w, s, ok, cv = scipy_steady_state(blocks[b], f, accels_np[b], y0, st)
+                        c, y_end, w, s, ok, cv = scipy_steady_state(
+                            blocks[b], f, accels_np[b], y0, st, prev is not None
+                        )
                         amp_sp[b, d, i] = abs(c[1]) if ok else np.nan
                         steps_sp[b, d, i], win_sp[b, d, i], ok_sp[b, d, i], conv_sp[b, d, i] = s, w, ok, cv
                         y_prev = y_end if ok else y_eq

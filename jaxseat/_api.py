@@ -12,6 +12,7 @@ import numpy as np
 import xarray as xr
 
 from . import __version__
+from ._cyclic import cyclic_test
 from ._foam import FoamParams, check_monotone, max_supported_stress
 from .engine._model import G
 from .engine._steady_state import STATUS_MEANINGS, SteadyStateSettings
@@ -50,8 +51,13 @@ def build_foam_blocks(values: dict[str, np.ndarray], foam: FoamParams) -> FoamBl
     return jax.vmap(lambda kw: FoamBlock(foam=foam, **kw))(fields)
 
 
+_equilibrium_strains = jax.jit(jax.vmap(FoamBlock.equilibrium_strain))
+_natural_elastic = jax.jit(jax.vmap(FoamBlock.natural_frequency_elastic))
+_state_matrices = jax.jit(jax.vmap(FoamBlock.state_matrix))
+
+
 def _check_equilibria(models: FoamBlock, values: dict[str, np.ndarray], foam: FoamParams):
-    strain = np.asarray(jax.vmap(FoamBlock.equilibrium_strain)(models))
+    strain = np.asarray(_equilibrium_strains(models))
     bad = np.flatnonzero(~np.isfinite(strain))
     if bad.size:
         i = bad[0]
@@ -226,8 +232,8 @@ def _statics(spec: RunSpec, natural: bool) -> xr.Dataset:
     }
     coords = coords_for(grid, spec.units)
     if natural:
-        f_el = np.asarray(jax.vmap(FoamBlock.natural_frequency_elastic)(models))
-        mats = np.asarray(jax.vmap(FoamBlock.state_matrix)(models))
+        f_el = np.asarray(_natural_elastic(models))
+        mats = np.asarray(_state_matrices(models))
         lam = np.linalg.eigvals(mats)
         osc = np.where(lam.imag > 1e-9, lam, np.nan)
         pick = np.nanargmax(np.where(np.isnan(osc.imag), -np.inf, osc.imag), axis=-1)
@@ -251,6 +257,29 @@ def _statics(spec: RunSpec, natural: bool) -> xr.Dataset:
     return ds
 
 
+def _cyclic(spec: RunSpec) -> xr.Dataset:
+    foam = foam_from_spec(spec)
+    c = spec.cyclic
+    test = cyclic_test(foam, c["strain_rate"], c["strain_peak"], c["cycles"], c["points_per_half"])
+    t = ("time",)
+    ds = xr.Dataset(
+        {
+            "strain": variable(t, test.strain, "1", "compressive strain"),
+            "stress": variable(t, test.stress, "Pa", "total contact stress (clipped at 0: no tension)"),
+            "elastic_stress": variable(t, test.elastic, "Pa", "elastic part sigma_e"),
+            "prony_state": variable((*t, "prony_term"), test.prony, "Pa", "Prony states s_i"),
+            "cycle": variable(t, np.asarray(test.cycle, dtype=np.int32), "1", "cycle index from 0"),
+            "loading": variable(t, test.loading, "1", "true while compressing"),
+        },
+        coords={
+            "time": xr.Variable("time", np.asarray(test.time), {"units": "s"}),
+            "prony_term": xr.Variable("prony_term", np.arange(1, foam.n_prony + 1)),
+        },
+    )
+    ds.attrs.update(_attrs(spec))
+    return ds
+
+
 def run(config: str | Path | dict, out: str | Path | None = None, progress: bool | None = None) -> xr.Dataset:
     """Run a configuration (TOML path or dict) and return a labeled ``xarray.Dataset``.
 
@@ -264,6 +293,8 @@ def run(config: str | Path | dict, out: str | Path | None = None, progress: bool
     show = spec.run["progress"] if progress is None else progress
     if spec.analysis == "frequency_response":
         ds = _frequency_response(spec, Path(out) if out else None, show)
+    elif spec.analysis == "cyclic_test":
+        ds = _cyclic(spec)
     else:
         ds = _statics(spec, natural=spec.analysis == "natural_frequency")
     if out is not None:

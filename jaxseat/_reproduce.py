@@ -27,14 +27,13 @@ from __future__ import annotations
 import json
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import xarray as xr
 
 from . import _plots
-from ._api import foam_from_spec, run
-from ._cyclic import cyclic_test
-from .io._config import load_config
+from ._api import run
 from .io._results import to_netcdf
 
 MASSES = (1.0, 1.5, 1.83, 2.5)  # kg, the paper's four riding masses (Fig. 6)
@@ -233,30 +232,22 @@ def reproduce(outdir: Path, progress: bool = True) -> dict:
 
     # Fig. 1: the Table 1 foam law in the paper's cyclic test (3 cycles, 0.0043 1/s, to 66.7 %).
     t0 = time.perf_counter()
-    spec = load_config(natural_frequency_config())
-    foam = foam_from_spec(spec)
     rate, peak, cycles = 0.0043, 0.667, 3
-    test = cyclic_test(foam, strain_rate=rate, strain_peak=peak, cycles=cycles)
-    ds1 = xr.Dataset(
-        {
-            "strain": ("time", np.asarray(test.strain), {"units": "1", "long_name": "compressive strain"}),
-            "stress": ("time", np.asarray(test.stress), {"units": "Pa", "long_name": "total stress (>= 0)"}),
-            "elastic_stress": ("time", np.asarray(test.elastic), {"units": "Pa", "long_name": "sigma_e"}),
-            "cycle": ("time", np.asarray(test.cycle, dtype=np.int32), {"units": "1"}),
-            "loading": ("time", np.asarray(test.loading), {"units": "1"}),
-        },
-        coords={"time": ("time", np.asarray(test.time), {"units": "s"})},
-        attrs={
-            "figure": "Fig. 1: cyclic compression test of the Table 1 foam law (jaxseat.cyclic_test)",
-            "strain_rate_per_s": rate,
-            "strain_peak": peak,
-            "cycles": cycles,
-            "config": spec.toml(),
-        },
-    )
+    cyc_cfg = {
+        "model": "foam",
+        "analysis": {"kind": "cyclic_test"},
+        "cyclic_test": {"strain_rate": rate, "strain_peak": peak, "cycles": cycles},
+    }
+    ds1 = run(cyc_cfg, progress=False)
+    ds1.attrs["figure"] = "Fig. 1: cyclic compression test of the Table 1 foam law"
     to_netcdf(ds1, outdir / "fig01.nc")
-    _write_config(
-        ds1, outdir / "fig01.toml", "foam law used by fig01 ([foam] table; cyclic test settings in fig01.nc)"
+    _write_config(ds1, outdir / "fig01.toml", "cyclic compression test behind fig01")
+    test = SimpleNamespace(
+        strain=ds1["strain"].values,
+        stress=ds1["stress"].values,
+        elastic=ds1["elastic_stress"].values,
+        cycle=ds1["cycle"].values,
+        loading=ds1["loading"].values,
     )
     _plots.plot_cyclic(
         test,

@@ -128,3 +128,29 @@ def test_cli_run_and_config_error(tmp_path, capsys):
     cfg.write_text('model = "foam_block"\n[foam_block]\nmas = 2.5\n')
     assert main(["run", str(cfg), "--quiet"]) == 2
     assert "foam_block.mas" in capsys.readouterr().err
+
+
+def test_cyclic_test_analysis_matches_library_function():
+    ds = jaxseat.run({"model": "foam", "analysis": {"kind": "cyclic_test"}, "cyclic_test": {"cycles": 2}})
+    ref = jaxseat.cyclic_test(jaxseat.table1(), 0.0043, 0.667, 2, 400)
+    np.testing.assert_allclose(ds["stress"].values, np.asarray(ref.stress), rtol=1e-12)
+    assert ds["stress"].attrs["units"] == "Pa" and ds["time"].attrs["units"] == "s"
+    assert int(ds["cycle"].max()) == 1
+    with pytest.raises(jaxseat.ConfigError, match=r"'analysis\.kind' = 'equilibrium' does not apply"):
+        jaxseat.run({"model": "foam", "analysis": {"kind": "equilibrium"}})
+
+
+def test_strain_beyond_valid_range_is_flagged():
+    """A heavy block driven hard exceeds strain_max = 0.7: the points are flagged, not hidden."""
+    cfg = {
+        "model": "foam_block",
+        "foam_block": {"mass": 12.0, "damping": 10.0},
+        "excitation": {"accel_g": 0.3},
+        "sweep": {"freq_hz": [1.0, 6.0], "direction": "independent", "harmonics": 2},
+        "run": {"progress": False},
+    }
+    ds = jaxseat.run(cfg)
+    assert int(ds["status"].max()) == 0
+    over = ds["strain_out_of_range"].values
+    np.testing.assert_array_equal(over, ds["max_strain"].values > 0.7)
+    assert over.any()

@@ -276,11 +276,9 @@ def test_nonlinear_vs_scipy(nl_grid, i, j):
     st = NL_SETTINGS
     assert nl_grid.status[i, 0, j] == js.STATUS_OK
     # the engine's cycle plan: whole transient periods, then `windows` windows
-    # (the transient also covers transient_time_constants x the slowest relaxation time:
-    # the oscillation envelope 2m/c and, with the Prony terms, the creep mode 1/min(alpha))
-    tau = max(
-        2 * mass / damping if damping > 0 else 0.0, 1 / min(np.asarray(js.table1().alpha)) if visco else 0.0
-    )
+    # (the transient also covers transient_time_constants x the model's slowest relaxation time,
+    # checked against the state matrix in test_foam_block.py; the plan is an input here)
+    tau = float(js.FoamBlock(mass, damping, viscoelastic=visco).relaxation_time())
     seconds = max(st.transient_seconds, st.transient_time_constants * tau)
     n_tr = max(np.ceil(st.transient_cycles), np.ceil(seconds * f))
     n_periods = n_tr + int(nl_grid.windows[i, 0, j]) * st.window_cycles

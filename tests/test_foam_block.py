@@ -150,3 +150,14 @@ def test_vector_field_vs_numpy(visco):
     np.testing.assert_array_equal(np.asarray(y_eq), 0.0)
     assert np.max(np.abs(np.asarray(block.vector_field(0.3, y_eq, still, aux)))) < 1e-10
     np.testing.assert_allclose(float(block.strains(y_eq, aux)[0]), e0, rtol=1e-12)
+
+
+@pytest.mark.parametrize("mass", [1.0, 1.5, 1.83, 2.5])
+def test_relaxation_time_matches_state_matrix(mass):
+    """The quasi-static creep estimate equals the slowest eigenvalue of the full linearization."""
+    block = js.FoamBlock(mass, 15.0, viscoelastic=True)
+    lam = np.linalg.eigvals(np.asarray(block.state_matrix()))
+    slowest = 1.0 / np.min(np.abs(lam.real))
+    assert float(block.relaxation_time()) == pytest.approx(slowest, rel=0.02)
+    # Elastic + damper: only the oscillation envelope 2m/c remains.
+    assert float(js.FoamBlock(mass, 15.0).relaxation_time()) == pytest.approx(2 * mass / 15.0, rel=1e-12)

@@ -116,9 +116,10 @@ class SteadyState(eqx.Module):
         y_end: state at the end of the last window (a phase-continuous start for the next run).
         windows: windows integrated.
         steps: accepted + rejected solver steps in total.
-        max_strain: largest foam strain seen in the last window.
-        liftoff_fraction: fraction of the last window's samples with a foam element that is in
-            contact at equilibrium out of contact (ε ≤ 0).
+        max_strain: largest foam strain in the last window.
+        liftoff_fraction: fraction of the last window during which a foam element that is in
+            contact at equilibrium is out of contact (ε ≤ 0).
+        out_of_range_fraction: fraction of the last window with some strain beyond ε_max.
     """
 
     coeffs: Complex[Array, "n_out H1"]
@@ -129,6 +130,7 @@ class SteadyState(eqx.Module):
     steps: Int[Array, ""]
     max_strain: Float[Array, ""]
     liftoff_fraction: Float[Array, ""]
+    out_of_range_fraction: Float[Array, ""]
 
 
 def _rhs(t, y, args):
@@ -163,6 +165,7 @@ def integrate(
         aux = model.prepare()
     period = 1.0 / drive.freq_hz
     saveat = diffrax.SaveAt(ts=ts, t1=True) if ts is not None else diffrax.SaveAt(t1=True)
+    controller = diffrax.PIDController(rtol=settings.rtol, atol=settings.atol)
     sol = diffrax.diffeqsolve(
         diffrax.ODETerm(_rhs),
         _SOLVERS[settings.solver](),
@@ -172,7 +175,7 @@ def integrate(
         y0=y0,
         args=(model, drive, aux),
         saveat=saveat,
-        stepsize_controller=diffrax.PIDController(rtol=settings.rtol, atol=settings.atol),
+        stepsize_controller=controller,
         max_steps=settings.max_steps,
         throw=False,
     )
@@ -226,12 +229,21 @@ def steady_state(
     n_tr = jnp.where(continuing, n_cont, n_first)
     strain_eq = model.strains(y_eq, aux)
 
+    contact_eq = strain_eq > 0
+    eps_max = model.strain_max()
+    n_out = len(model.output_names)
+    n_el = strain_eq.shape[0]
+
     def window(y):
         ys, y_end, status, steps = integrate(model, drive, y, t_window, settings, aux, ts)
         outs = jax.vmap(lambda t, yy: model.outputs(t, yy, drive, aux))(ts, ys)
         coeffs = harmonic_coefficients(outs, n, settings.harmonics)
         strains = jax.vmap(lambda yy: model.strains(yy, aux))(ys)
-        return y_end, status, steps, coeffs, strains
+        lift = jnp.any((strains <= 0) & contact_eq[None, :], axis=1) if n_el else jnp.zeros(npts, bool)
+        peak = jnp.max(strains, initial=-jnp.inf)
+        dt = y_eq.dtype
+        over = jnp.mean(jnp.any(strains > eps_max, axis=1).astype(dt)) if n_el else jnp.zeros((), dt)
+        return y_end, status, steps, coeffs, peak, jnp.mean(lift.astype(dt)), over
 
     # A non-finite start (e.g. no equilibrium) is flagged at once instead of burning max_steps,
     # which under vmap would hold up the whole batch.
@@ -240,8 +252,6 @@ def steady_state(
     _, y_start, status0, steps0 = integrate(model, drive, y0, t_tr, settings, aux)
     status0 = jnp.where(bad_start, STATUS_NONFINITE, status0)
 
-    n_out = len(model.output_names)
-    n_el = strain_eq.shape[0]
     cplx = jnp.result_type(y_eq.dtype, jnp.complex64)
     init = dict(
         j=jnp.asarray(0),
@@ -251,14 +261,16 @@ def steady_state(
         converged=jnp.asarray(False),
         status=status0,
         steps=steps0,
-        strains=jnp.zeros((npts, n_el), y_eq.dtype),
+        peak=jnp.asarray(-jnp.inf, y_eq.dtype),
+        lift=jnp.zeros((), y_eq.dtype),
+        over=jnp.zeros((), y_eq.dtype),
     )
 
     def cond(c):
         return (c["j"] < settings.max_windows) & ~c["converged"] & (c["status"] == STATUS_OK)
 
     def body(c):
-        y_end, status, steps, coeffs, strains = window(c["y"])
+        y_end, status, steps, coeffs, peak, lift, over = window(c["y"])
         diff = jnp.max(jnp.abs(coeffs - c["cur"]), axis=1)
         scale = jnp.max(jnp.abs(coeffs), axis=1)
         conv = (c["j"] > 0) & jnp.all(diff <= settings.tol * scale + settings.atol_ss)
@@ -270,14 +282,14 @@ def steady_state(
             converged=conv & (status == STATUS_OK),
             status=status,
             steps=c["steps"] + steps,
-            strains=strains,
+            peak=peak,
+            lift=lift,
+            over=over,
         )
 
     c = jax.lax.while_loop(cond, body, init)
     ok = c["status"] == STATUS_OK
     coeffs = jnp.where(ok, c["cur"], jnp.nan)
-    contact_eq = strain_eq > 0
-    lift = jnp.any((c["strains"] <= 0) & contact_eq[None, :], axis=1) if n_el else jnp.zeros(npts, bool)
     return SteadyState(
         coeffs=coeffs,
         converged=c["converged"] & ok,
@@ -285,6 +297,7 @@ def steady_state(
         y_end=jnp.where(ok, c["y"], jnp.nan),
         windows=c["j"],
         steps=c["steps"],
-        max_strain=jnp.where(ok, jnp.max(c["strains"], initial=-jnp.inf), jnp.nan),
-        liftoff_fraction=jnp.where(ok, jnp.mean(lift), jnp.nan),
+        max_strain=jnp.where(ok, c["peak"], jnp.nan),
+        liftoff_fraction=jnp.where(ok, c["lift"], jnp.nan),
+        out_of_range_fraction=jnp.where(ok, c["over"], jnp.nan),
     )

@@ -88,9 +88,16 @@ STEADY_KEYS = {
     "max_steps": Key("int", 200_000, "", _positive, ">= 1"),
 }
 
-ANALYSIS_KINDS = ("frequency_response", "equilibrium", "natural_frequency")
+ANALYSIS_KINDS = ("frequency_response", "equilibrium", "natural_frequency", "cyclic_test")
 ANALYSIS_KEYS = {
     "kind": Key("str", "frequency_response", "", lambda k: k in ANALYSIS_KINDS, f"one of {ANALYSIS_KINDS}"),
+}
+
+CYCLIC_KEYS = {
+    "strain_rate": Key("float", 0.0043, "1/s", _positive, "> 0"),
+    "strain_peak": Key("float", 0.667, "1", lambda x: 0 < x < 1, "in (0, 1)"),
+    "cycles": Key("int", 3, "", _positive, ">= 1"),
+    "points_per_half": Key("int", 400, "", lambda n: n >= 2, ">= 2"),
 }
 
 RUN_KEYS = {
@@ -98,8 +105,20 @@ RUN_KEYS = {
     "progress": Key("bool", True, ""),
 }
 
-MODEL_SECTIONS = {"foam_block": FOAM_BLOCK_KEYS}
-TOP_KEYS = {"model", "foam", "excitation", "sweep", "steady_state", "analysis", "run", *MODEL_SECTIONS}
+MODEL_SECTIONS = {"foam_block": FOAM_BLOCK_KEYS, "foam": {}}
+# Analyses each model supports ("foam" is the foam law alone).
+MODEL_ANALYSES = {"foam_block": ANALYSIS_KINDS, "foam": ("cyclic_test",)}
+TOP_KEYS = {
+    "model",
+    "foam",
+    "excitation",
+    "sweep",
+    "steady_state",
+    "analysis",
+    "run",
+    "cyclic_test",
+    *(k for k in MODEL_SECTIONS if k != "foam"),
+}
 
 
 @dataclass
@@ -115,6 +134,7 @@ class RunSpec:
     harmonics: int
     steady_state: dict[str, Any]
     analysis: str
+    cyclic: dict[str, Any]
     run: dict[str, Any]
     raw: dict[str, Any] = field(default_factory=dict)
     units: dict[str, str] = field(default_factory=dict)
@@ -287,13 +307,21 @@ def load_config(config: str | Path | dict) -> RunSpec:
             f"config key 'model' = {model!r} is unknown; choose one of {sorted(MODEL_SECTIONS)}"
         )
     for other in MODEL_SECTIONS:
-        if other != model and other in cfg:
+        if other not in (model, "foam") and other in cfg:
             raise ConfigError(f"config section '{other}' does not apply to model = {model!r}; remove it")
 
     schema = MODEL_SECTIONS[model]
-    params = _section(cfg, model, schema)
+    params = _section(cfg, model, schema) if schema else {}
     excitation = _section(cfg, "excitation", EXCITATION_KEYS)
-    analysis = _section(cfg, "analysis", ANALYSIS_KEYS)["kind"]
+    default_kind = MODEL_ANALYSES[model][0]
+    analysis_tab = {"kind": default_kind, **cfg.get("analysis", {})}
+    analysis = _section({"analysis": analysis_tab}, "analysis", ANALYSIS_KEYS)["kind"]
+    if analysis not in MODEL_ANALYSES[model]:
+        raise ConfigError(
+            f"config key 'analysis.kind' = {analysis!r} does not apply to model = {model!r}; "
+            f"choose one of {MODEL_ANALYSES[model]}"
+        )
+    cyclic = _section(cfg, "cyclic_test", CYCLIC_KEYS)
     sweep_tab = cfg.get("sweep", {})
     _check_keys(sweep_tab, SWEEP_KEYS, "sweep")
     sweep = _section({"sweep": {k: v for k, v in sweep_tab.items() if k != "freq_hz"}}, "sweep", SWEEP_KEYS)
@@ -335,6 +363,8 @@ def load_config(config: str | Path | dict) -> RunSpec:
         "analysis": {"kind": analysis},
         "run": run,
     }
+    if analysis == "cyclic_test":
+        raw = {"model": model, "foam": foam, "analysis": {"kind": analysis}, "cyclic_test": cyclic}
     return RunSpec(
         model=model,
         params=params,
@@ -345,6 +375,7 @@ def load_config(config: str | Path | dict) -> RunSpec:
         harmonics=sweep["harmonics"],
         steady_state=steady,
         analysis=analysis,
+        cyclic=cyclic,
         run=run,
         raw=raw,
         units=units,

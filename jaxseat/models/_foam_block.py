@@ -113,12 +113,36 @@ class FoamBlock(SteadyStateModel):
         return (aux - y[0] / self.height)[None]
 
     def relaxation_time(self) -> Float[Array, ""]:
-        """max(2m/c, 1/min α_i if viscoelastic) in s: the envelope decay of the damped
-        oscillation and the foam's slowest creep mode (α₂ = 0.1026 1/s gives 9.7 s)."""
-        mech = jnp.where(
-            self.damping > 0, 2 * self.mass / jnp.where(self.damping > 0, self.damping, 1.0), 0.0
-        )
-        creep = jnp.where(self.viscoelastic > 0, 1.0 / jnp.min(self.foam.alpha), 0.0)
+        """Slowest free decay time (s) about equilibrium: max of the oscillation envelope 2m/c and,
+        with the Prony terms, the quasi-static creep time.
+
+        Creep is slow enough that inertia and the damper drop out: the block then satisfies
+        σ_e′(ε₀)·δε + Σ s_i = 0, so ṡ = −M s with M = diag(α) − a αᵀ/(E + Σa), E = σ_e′(ε₀).
+        Its slowest rate (inverse iteration) matches the full state matrix to 2 % on Table 1
+        (e.g. 28 s at 1.83 kg, where E is smallest, not 1/α₂ = 9.7 s).
+        """
+        c_pos = jnp.where(self.damping > 0, self.damping, 1.0)
+        mech = jnp.where(self.damping > 0, 2 * self.mass / c_pos, 0.0)
+        foam = self.foam
+        modulus = tangent_modulus(foam, self.equilibrium_strain())
+        a, al = foam.a, foam.alpha
+        m = jnp.diag(al) - jnp.outer(a, al) / (modulus + jnp.sum(a))
+        n = al.shape[0]
+        if n == 1:
+            rate = m[0, 0]
+        elif n == 2:  # closed form: smaller root of λ² − tr·λ + det
+            tr, det = m[0, 0] + m[1, 1], m[0, 0] * m[1, 1] - m[0, 1] * m[1, 0]
+            disc = jnp.sqrt(jnp.maximum(0.25 * tr**2 - det, 0.0))
+            rate = 0.5 * tr - disc
+        else:  # power iteration on M⁻¹: its growth factor → 1/(slowest rate)
+            v = jnp.ones_like(al) / jnp.sqrt(n)
+            growth = jnp.ones(())
+            for _ in range(200):
+                w = jnp.linalg.solve(m, v)
+                growth = jnp.linalg.norm(w)
+                v = w / growth
+            rate = 1.0 / growth
+        creep = jnp.where(self.viscoelastic > 0, 1.0 / rate, 0.0)
         return jnp.maximum(mech, creep)
 
     def strain_max(self) -> Float[Array, ""]:
