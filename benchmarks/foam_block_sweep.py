@@ -88,6 +88,8 @@ class NumpyFoamBlock:
         if len(self.k) != 9 or len(self.a) != 2:
             raise ValueError("the scipy baseline is written for 9 polynomial and 2 Prony terms (Table 1)")
         self.em = f(model.foam.strain_max)
+        # Relaxation time of the cycle plan (an input of the plan, taken from the model itself).
+        self.tau = f(model.relaxation_time())
         self.sig_em = self.poly(self.em)
         self.dsig_em = sum(j * kj * self.em ** (j - 1) for j, kj in enumerate(self.k, start=1))
         # Static equilibrium A·σ_e(ε₀) = m·g, solved independently of jaxseat.
@@ -145,8 +147,9 @@ def scipy_steady_state(block: NumpyFoamBlock, freq: float, accel: float, y0, st,
     """One steady state with the engine's cycle plan; returns (X_h of u, y_end, windows, steps, ok, conv).
 
     Transient: a continuation step (not the first of a sweep) uses max(continuation_cycles,
-    continuation_seconds·f) periods; otherwise max(transient_cycles, f·max(transient_seconds,
-    transient_time_constants·τ)) with τ = max(2m/c, 1/min α if viscoelastic), as in the engine.
+    f·max(continuation_seconds, continuation_time_constants·τ)) periods; otherwise
+    max(transient_cycles, f·max(transient_seconds, transient_time_constants·τ)), with τ the
+    model's relaxation time, as in the engine.
     """
     period = 1.0 / freq
     rhs = block.rhs(accel, 2.0 * math.pi * freq)
@@ -154,13 +157,11 @@ def scipy_steady_state(block: NumpyFoamBlock, freq: float, accel: float, y0, st,
     kw = dict(method=method, rtol=st.rtol, atol=st.atol, first_step=period / 32.0)
     steps = 0
     y = np.asarray(y0, dtype=float)
+    tau = block.tau
     if continuing:
-        n_tr = max(math.ceil(st.continuation_cycles), math.ceil(st.continuation_seconds * freq))
+        seconds = max(st.continuation_seconds, st.continuation_time_constants * tau)
+        n_tr = max(math.ceil(st.continuation_cycles), math.ceil(seconds * freq))
     else:
-        tau = max(
-            2 * block.mass / block.damping if block.damping > 0 else 0.0,
-            1 / min(block.alpha) if block.visco > 0 else 0.0,
-        )
         seconds = max(st.transient_seconds, st.transient_time_constants * tau)
         n_tr = max(math.ceil(st.transient_cycles), math.ceil(seconds * freq))
     if n_tr > 0:

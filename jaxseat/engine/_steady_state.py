@@ -48,9 +48,11 @@ class SteadyStateSettings(eqx.Module):
             lengths applies, rounded up to whole periods.
         transient_time_constants: the transient also lasts at least this many of the model's
             slowest relaxation time (``model.relaxation_time()``, s), e.g. the foam's creep mode.
-        continuation_cycles, continuation_seconds: transient of every continuation step after the
-            first (it starts from the previous frequency's steady state, so it needs far less);
-            the window test below still decides convergence.
+        continuation_cycles, continuation_seconds, continuation_time_constants: transient of every
+            continuation step after the first (it starts from the previous frequency's steady
+            state, so it needs far less); the largest of the three applies. The time-constant
+            term lets slow creep (viscoelastic foam) settle after each frequency step; for the
+            elastic block τ = 2m/c is a fraction of a second and the cycle count governs.
         window_cycles: periods per analysis window N_p.
         max_windows: most windows tried before giving up on convergence (≥ 2).
         samples_per_cycle: samples n per period for the DFT (must exceed 2·H).
@@ -68,8 +70,9 @@ class SteadyStateSettings(eqx.Module):
     transient_time_constants: float = eqx.field(static=True, default=5.0)
     continuation_cycles: float = eqx.field(static=True, default=4.0)
     continuation_seconds: float = eqx.field(static=True, default=0.0)
+    continuation_time_constants: float = eqx.field(static=True, default=1.0)
     window_cycles: int = eqx.field(static=True, default=4)
-    max_windows: int = eqx.field(static=True, default=8)
+    max_windows: int = eqx.field(static=True, default=16)
     samples_per_cycle: int = eqx.field(static=True, default=64)
     tol: float = eqx.field(static=True, default=1e-4)
     atol_ss: float = eqx.field(static=True, default=1e-12)
@@ -96,6 +99,7 @@ class SteadyStateSettings(eqx.Module):
             self.transient_time_constants,
             self.continuation_cycles,
             self.continuation_seconds,
+            self.continuation_time_constants,
         )
         if min(lengths) < 0:
             raise ValueError("steady_state transient lengths (cycles, seconds, time constants) must be >= 0")
@@ -221,11 +225,11 @@ def steady_state(
     npts = settings.window_cycles * n
     ts = jnp.arange(npts) * (period / n)
     t_window = settings.window_cycles * period
-    seconds = jnp.maximum(
-        settings.transient_seconds, settings.transient_time_constants * model.relaxation_time()
-    )
+    tau = model.relaxation_time()
+    seconds = jnp.maximum(settings.transient_seconds, settings.transient_time_constants * tau)
     n_first = jnp.maximum(math.ceil(settings.transient_cycles), jnp.ceil(seconds * f))
-    n_cont = jnp.maximum(math.ceil(settings.continuation_cycles), jnp.ceil(settings.continuation_seconds * f))
+    seconds_cont = jnp.maximum(settings.continuation_seconds, settings.continuation_time_constants * tau)
+    n_cont = jnp.maximum(math.ceil(settings.continuation_cycles), jnp.ceil(seconds_cont * f))
     n_tr = jnp.where(continuing, n_cont, n_first)
     strain_eq = model.strains(y_eq, aux)
 
