@@ -1,7 +1,8 @@
 """Periodic steady state by time integration, and harmonic extraction (MODEL.md §4).
 
-One steady state: integrate an integer number of excitation periods of transient (the larger of a
-cycle count and a duration), then windows of ``window_cycles`` periods until the harmonic
+One steady state: integrate a whole number of excitation periods of transient (the largest of a
+cycle count, a duration and a multiple of the model's relaxation time; shorter for later points
+of a continuation sweep), then windows of ``window_cycles`` periods until the harmonic
 coefficients of two successive windows agree within ``tol`` (or ``max_windows`` is reached).
 Because every solve covers whole periods and starts at excitation phase 0, the final state of one
 frequency is a phase-continuous start for the next (continuation sweeps).
