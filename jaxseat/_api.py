@@ -16,7 +16,7 @@ from ._cyclic import cyclic_test
 from ._foam import FoamParams, check_monotone, max_supported_stress
 from .engine._model import G
 from .engine._steady_state import STATUS_MEANINGS, SteadyStateSettings
-from .engine._sweep import direction_labels, sweep_grid
+from .engine._sweep import direction_labels, set_progress_hook, sweep_grid
 from .io._config import ConfigError, RunSpec, load_config
 from .io._results import ChunkStore, coords_for, grid_points, to_netcdf, unflatten, variable
 from .models._foam_block import FoamBlock
@@ -77,10 +77,10 @@ def _settings(spec: RunSpec) -> SteadyStateSettings:
         raise ConfigError(str(e)) from None
 
 
-def _progress(total: int, enabled: bool, desc: str):
+def _progress(total: int, enabled: bool, desc: str, unit: str):
     from tqdm.auto import tqdm
 
-    return tqdm(total=total, disable=not enabled, desc=desc, unit="chunk", file=sys.stderr)
+    return tqdm(total=total, disable=not enabled, desc=desc, unit=unit, file=sys.stderr)
 
 
 def _frequency_response(spec: RunSpec, out: Path | None, progress: bool) -> xr.Dataset:
@@ -105,34 +105,52 @@ def _frequency_response(spec: RunSpec, out: Path | None, progress: bool) -> xr.D
         },
     }
     parts = []
-    bar = _progress(n_chunks, progress, "frequency response")
+    # Continuation sweeps report every frequency step from inside the compiled sweep; independent
+    # sweeps (all frequencies at once) report per chunk.
+    per_freq = spec.direction != "independent"
+    unit = len(spec.freqs) if per_freq else 1
+    bar = _progress(n_chunks * unit, progress, "frequency response", "freq step" if per_freq else "chunk")
+    done_before = [0]
+
+    def on_step(j: int):
+        bar.update(max(0, done_before[0] + j + 1 - bar.n))
+
+    use_hook = progress and per_freq
+    if use_hook:
+        set_progress_hook(on_step)
     t0 = time.perf_counter()
-    for i in range(n_chunks):
-        idx = np.arange(i * chunk, (i + 1) * chunk)
-        valid = idx < n_points
-        idx = np.where(valid, idx, n_points - 1)  # pad the last chunk: one compiled shape for all
-        if store is not None and store.done(i):
-            parts.append({k: v[valid] for k, v in store.load(i).items()})
-            bar.update(1)
-            continue
-        models = jax.tree.map(lambda x, i=idx: x[i], models_all)
-        accels = jnp.asarray(values["accel_g"][idx] * G)
-        res = sweep_grid(models, accels, freqs, settings, spec.direction)
-        c = np.asarray(res.coeffs[:, :, :, 0, :])
-        data = {
-            "coeffs_re": c.real,
-            "coeffs_im": c.imag,
-            "converged": np.asarray(res.converged),
-            "status": np.asarray(res.status).astype(np.int32),
-            "max_strain": np.asarray(res.max_strain),
-            "liftoff": np.asarray(res.liftoff_fraction, dtype=float),
-            "windows": np.asarray(res.windows).astype(np.int32),
-            "steps": np.asarray(res.steps).astype(np.int64),
-        }
-        if store is not None:
-            store.save(i, {k: v[valid] for k, v in data.items()}, dims)
-        parts.append({k: v[valid] for k, v in data.items()})
-        bar.update(1)
+    try:
+        for i in range(n_chunks):
+            done_before[0] = i * unit
+            idx = np.arange(i * chunk, (i + 1) * chunk)
+            valid = idx < n_points
+            idx = np.where(valid, idx, n_points - 1)  # pad the last chunk: one compiled shape for all
+            if store is not None and store.done(i):
+                parts.append({k: v[valid] for k, v in store.load(i).items()})
+                bar.update((i + 1) * unit - bar.n)
+                continue
+            models = jax.tree.map(lambda x, i=idx: x[i], models_all)
+            accels = jnp.asarray(values["accel_g"][idx] * G)
+            res = sweep_grid(models, accels, freqs, settings, spec.direction, use_hook)
+            c = np.asarray(res.coeffs[:, :, :, 0, :])
+            jax.effects_barrier()
+            data = {
+                "coeffs_re": c.real,
+                "coeffs_im": c.imag,
+                "converged": np.asarray(res.converged),
+                "status": np.asarray(res.status).astype(np.int32),
+                "max_strain": np.asarray(res.max_strain),
+                "liftoff": np.asarray(res.liftoff_fraction, dtype=float),
+                "windows": np.asarray(res.windows).astype(np.int32),
+                "steps": np.asarray(res.steps).astype(np.int64),
+            }
+            if store is not None:
+                store.save(i, {k: v[valid] for k, v in data.items()}, dims)
+            parts.append({k: v[valid] for k, v in data.items()})
+            bar.update((i + 1) * unit - bar.n)
+    finally:
+        if use_hook:
+            set_progress_hook(None)
     bar.close()
     elapsed = time.perf_counter() - t0
     flat = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}

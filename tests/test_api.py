@@ -1,5 +1,6 @@
 """run() and the CLI: dataset layout, units, NetCDF round trip, chunked writing and resume."""
 
+import jax
 import numpy as np
 import pytest
 import xarray as xr
@@ -154,3 +155,22 @@ def test_strain_beyond_valid_range_is_flagged():
     over = ds["strain_out_of_range"].values
     np.testing.assert_array_equal(over, ds["max_strain"].values > 0.7)
     assert over.any()
+
+
+def test_continuation_progress_hook_sees_every_step_and_changes_nothing():
+    from jaxseat.engine._sweep import set_progress_hook
+
+    seen = []
+    freqs = jax.numpy.asarray([2.0, 3.0, 4.0])
+    models = jax.vmap(lambda m: jaxseat.FoamBlock(m, 10.0))(jax.numpy.asarray([1.0, 2.5]))
+    accels = jax.numpy.full(2, 0.05 * 9.81)
+    st = jaxseat.SteadyStateSettings(harmonics=2)
+    set_progress_hook(seen.append)
+    try:
+        with_hook = jaxseat.sweep_grid(models, accels, freqs, st, "up", True)
+        jax.effects_barrier()
+    finally:
+        set_progress_hook(None)
+    without = jaxseat.sweep_grid(models, accels, freqs, st, "up")
+    assert seen == [0, 1, 2]
+    np.testing.assert_array_equal(np.asarray(with_hook.coeffs), np.asarray(without.coeffs))

@@ -20,6 +20,21 @@ from ._steady_state import STATUS_OK, SteadyState, SteadyStateSettings, steady_s
 
 DIRECTIONS = ("independent", "up", "down", "both")
 
+# Host-side progress hook for continuation sweeps: called as hook(i) when frequency step i of a
+# compiled sweep begins (only in programs compiled with ``progress=True``).
+_progress_hook = None
+
+
+def set_progress_hook(hook) -> None:
+    """Install (or clear, with None) the function that receives continuation-sweep progress."""
+    global _progress_hook
+    _progress_hook = hook
+
+
+def _report(i):
+    if _progress_hook is not None:
+        _progress_hook(int(i))
+
 
 def direction_labels(direction: str) -> tuple[str, ...]:
     """Coordinate labels of the ``direction`` dimension for a sweep mode."""
@@ -28,11 +43,13 @@ def direction_labels(direction: str) -> tuple[str, ...]:
     return ("up", "down") if direction == "both" else (direction,)
 
 
-def _continuation(model, accel, freqs, settings, aux) -> SteadyState:
+def _continuation(model, accel, freqs, settings, aux, progress=False) -> SteadyState:
     y_eq = model.initial_state(aux)
 
     def step(y, xs):
         f, i = xs
+        if progress:  # i is not batched, so the host sees one call per frequency step
+            jax.debug.callback(_report, i)
         ss = steady_state(model, Harmonic(f, accel), y, settings, aux, continuing=i > 0)
         # A failed point restarts the next one from equilibrium instead of propagating NaN.
         y_next = jnp.where(ss.status == STATUS_OK, ss.y_end, y_eq)
@@ -48,8 +65,11 @@ def sweep(
     freqs: Float[Array, " F"],
     settings: SteadyStateSettings | None = None,
     direction: str = "independent",
+    progress: bool = False,
 ) -> SteadyState:
     """Steady states of one model at peak base acceleration ``accel`` (m/s²) over ``freqs`` (Hz).
+
+    ``progress=True`` reports each continuation step to the hook of :func:`set_progress_hook`.
 
     Returns a :class:`SteadyState` whose leaves have leading dims (direction, freq), with the
     frequency axis always in the order of ``freqs`` (down sweeps are flipped back).
@@ -63,7 +83,7 @@ def sweep(
         return jax.tree.map(lambda x: x[None], out)
     orders = {"up": freqs, "down": freqs[::-1]}
     stacked = jnp.stack([orders[d] for d in labels])
-    out = jax.vmap(lambda fs: _continuation(model, accel, fs, settings, aux))(stacked)
+    out = jax.vmap(lambda fs: _continuation(model, accel, fs, settings, aux, progress))(stacked)
     flip = [d == "down" for d in labels]
 
     def reorder(x):
@@ -79,6 +99,7 @@ def sweep_grid(
     freqs: Float[Array, " F"],
     settings: SteadyStateSettings,
     direction: str,
+    progress: bool = False,
 ) -> SteadyState:
     """:func:`sweep` vmapped over a batch of models (leading axis of every array leaf) and levels.
 
@@ -86,4 +107,4 @@ def sweep_grid(
     constructor, e.g. ``jax.vmap(lambda m: FoamBlock(m, 10.0))(masses)``. Leaves of the result
     have leading dims (batch, direction, freq).
     """
-    return jax.vmap(lambda m, a: sweep(m, a, freqs, settings, direction))(models, accels)
+    return jax.vmap(lambda m, a: sweep(m, a, freqs, settings, direction, progress))(models, accels)
