@@ -161,3 +161,12 @@ def test_relaxation_time_matches_state_matrix(mass):
     assert float(block.relaxation_time()) == pytest.approx(slowest, rel=0.02)
     # Elastic + damper: only the oscillation envelope 2m/c remains.
     assert float(js.FoamBlock(mass, 15.0).relaxation_time()) == pytest.approx(2 * mass / 15.0, rel=1e-12)
+
+
+def test_relaxation_time_three_prony_terms_matches_state_matrix():
+    """The power-iteration path (more than two Prony terms) against the full linearization."""
+    foam = js.FoamParams(js.table1().k, [2.0e4, 8.0e3, 3.0e3], [2.0, 0.4, 0.05])
+    block = js.FoamBlock(2.5, 15.0, foam=foam, viscoelastic=True)
+    lam = np.linalg.eigvals(np.asarray(block.state_matrix()))
+    slowest = 1.0 / np.min(np.abs(lam.real))
+    assert float(block.relaxation_time()) == pytest.approx(slowest, rel=0.02)
