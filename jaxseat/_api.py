@@ -36,12 +36,12 @@ def foam_from_spec(spec: RunSpec) -> FoamParams:
     return foam
 
 
-def _point_values(spec: RunSpec, names, exclude=()) -> tuple[dict[str, list], dict[str, np.ndarray]]:
-    """Grid restricted to ``names`` (minus ``exclude``) and flat per-point values of every name."""
-    grid = {k: v for k, v in spec.grid.items() if k in names and k not in exclude}
+def _point_values(spec: RunSpec, names) -> tuple[dict[str, list], dict[str, np.ndarray]]:
+    """Grid restricted to ``names`` and flat per-point values of every name."""
+    grid = {k: v for k, v in spec.grid.items() if k in names}
     flat = grid_points(grid)
     n = len(next(iter(flat.values()))) if flat else 1
-    vals = {k: flat[k] if k in flat else np.full(n, spec.params[k]) for k in names if k not in exclude}
+    vals = {k: flat[k] if k in flat else np.full(n, spec.params[k]) for k in names}
     return grid, {k: np.asarray(v, dtype=float) for k, v in vals.items()}
 
 
@@ -101,7 +101,7 @@ def _frequency_response(spec: RunSpec, out: Path | None, progress: bool) -> xr.D
         "coeffs_im": ("direction", "freq_hz", "harmonic0"),
         **{
             k: ("direction", "freq_hz")
-            for k in ("converged", "status", "max_strain", "liftoff", "windows", "steps")
+            for k in ("converged", "status", "max_strain", "liftoff", "over", "windows", "steps")
         },
     }
     parts = []
@@ -141,6 +141,7 @@ def _frequency_response(spec: RunSpec, out: Path | None, progress: bool) -> xr.D
                 "status": np.asarray(res.status).astype(np.int32),
                 "max_strain": np.asarray(res.max_strain),
                 "liftoff": np.asarray(res.liftoff_fraction, dtype=float),
+                "over": np.asarray(res.out_of_range_fraction, dtype=float),
                 "windows": np.asarray(res.windows).astype(np.int32),
                 "steps": np.asarray(res.steps).astype(np.int64),
             }
@@ -206,6 +207,12 @@ def _frequency_response(spec: RunSpec, out: Path | None, progress: bool) -> xr.D
                 unflatten(flat["liftoff"], grid),
                 "1",
                 "fraction of the period with the foam out of contact",
+            ),
+            "out_of_range_fraction": variable(
+                d3,
+                unflatten(flat["over"], grid),
+                "1",
+                f"fraction of the period with the foam strain beyond strain_max = {strain_max:g}",
             ),
             "windows": variable(d3, unflatten(flat["windows"], grid), "1", "analysis windows integrated"),
             "solver_steps": variable(

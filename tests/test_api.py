@@ -155,6 +155,10 @@ def test_strain_beyond_valid_range_is_flagged():
     over = ds["strain_out_of_range"].values
     np.testing.assert_array_equal(over, ds["max_strain"].values > 0.7)
     assert over.any()
+    # Time beyond the range is positive exactly where the flag is raised, and below one period.
+    frac = ds["out_of_range_fraction"].values
+    np.testing.assert_array_equal(frac > 0, over)
+    assert (frac < 1).all()
 
 
 def test_continuation_progress_hook_sees_every_step_and_changes_nothing():

@@ -78,7 +78,7 @@ class SteadyStateModel(eqx.Module):
         """Foam strains of the state (for range and lift-off monitoring)."""
         return jnp.zeros((0,))
 
-    def relaxation_time(self) -> Float[Array, ""]:
+    def relaxation_time(self, aux=None) -> Float[Array, ""]:
         """Slowest decay time (s) of free motion about equilibrium; sets the minimum transient."""
         return jnp.asarray(0.0)
 

@@ -48,7 +48,7 @@ class SteadyStateSettings(eqx.Module):
         transient_seconds: minimum transient length in seconds (s); the largest of the three
             lengths applies, rounded up to whole periods.
         transient_time_constants: the transient also lasts at least this many of the model's
-            slowest relaxation time (``model.relaxation_time()``, s), e.g. the foam's creep mode.
+            slowest relaxation time (``model.relaxation_time(aux)``, s), e.g. the foam's creep mode.
         continuation_cycles, continuation_seconds, continuation_time_constants: transient of every
             continuation step after the first (it starts from the previous frequency's steady
             state, so it needs far less); the largest of the three applies. The time-constant
@@ -226,7 +226,7 @@ def steady_state(
     npts = settings.window_cycles * n
     ts = jnp.arange(npts) * (period / n)
     t_window = settings.window_cycles * period
-    tau = model.relaxation_time()
+    tau = model.relaxation_time(aux)
     seconds = jnp.maximum(settings.transient_seconds, settings.transient_time_constants * tau)
     n_first = jnp.maximum(math.ceil(settings.transient_cycles), jnp.ceil(seconds * f))
     seconds_cont = jnp.maximum(settings.continuation_seconds, settings.continuation_time_constants * tau)

@@ -112,19 +112,21 @@ class FoamBlock(SteadyStateModel):
     def strains(self, y, aux) -> Float[Array, " 1"]:
         return (aux - y[0] / self.height)[None]
 
-    def relaxation_time(self) -> Float[Array, ""]:
+    def relaxation_time(self, aux=None) -> Float[Array, ""]:
         """Slowest free decay time (s) about equilibrium: max of the oscillation envelope 2m/c and,
-        with the Prony terms, the quasi-static creep time.
+        with the Prony terms, the quasi-static creep time. ``aux`` is :meth:`prepare`'s ε₀.
 
         Creep is slow enough that inertia and the damper drop out: the block then satisfies
         σ_e′(ε₀)·δε + Σ s_i = 0, so ṡ = −M s with M = diag(α) − a αᵀ/(E + Σa), E = σ_e′(ε₀).
-        Its slowest rate (inverse iteration) matches the full state matrix to 2 % on Table 1
-        (e.g. 28 s at 1.83 kg, where E is smallest, not 1/α₂ = 9.7 s).
+        Its slowest rate (closed form for up to two Prony terms, power iteration on M⁻¹ beyond)
+        matches the full state matrix to 2 % (e.g. 28 s at 1.83 kg on Table 1, where E is
+        smallest, not 1/α₂ = 9.7 s).
         """
+        eps0 = self.prepare() if aux is None else aux
         c_pos = jnp.where(self.damping > 0, self.damping, 1.0)
         mech = jnp.where(self.damping > 0, 2 * self.mass / c_pos, 0.0)
         foam = self.foam
-        modulus = tangent_modulus(foam, self.equilibrium_strain())
+        modulus = tangent_modulus(foam, eps0)
         a, al = foam.a, foam.alpha
         m = jnp.diag(al) - jnp.outer(a, al) / (modulus + jnp.sum(a))
         n = al.shape[0]
@@ -135,12 +137,14 @@ class FoamBlock(SteadyStateModel):
             disc = jnp.sqrt(jnp.maximum(0.25 * tr**2 - det, 0.0))
             rate = 0.5 * tr - disc
         else:  # power iteration on M⁻¹: its growth factor → 1/(slowest rate)
-            v = jnp.ones_like(al) / jnp.sqrt(n)
-            growth = jnp.ones(())
-            for _ in range(200):
-                w = jnp.linalg.solve(m, v)
-                growth = jnp.linalg.norm(w)
-                v = w / growth
+
+            def power_step(_, vg):
+                w = jnp.linalg.solve(m, vg[0])
+                g = jnp.linalg.norm(w)
+                return w / g, g
+
+            v0 = jnp.ones_like(al) / jnp.sqrt(n)
+            _, growth = jax.lax.fori_loop(0, 200, power_step, (v0, jnp.ones((), al.dtype)))
             rate = 1.0 / growth
         creep = jnp.where(self.viscoelastic > 0, 1.0 / rate, 0.0)
         return jnp.maximum(mech, creep)
