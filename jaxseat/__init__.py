@@ -33,6 +33,18 @@ from .engine._sweep import DIRECTIONS as DIRECTIONS
 from .engine._sweep import sweep as sweep
 from .engine._sweep import sweep_grid as sweep_grid
 from .models._foam_block import FoamBlock as FoamBlock
+from .models._seat_occupant import COORDINATES as COORDINATES
+from .models._seat_occupant import Equilibrium as Equilibrium
+from .models._seat_occupant import Occupant as Occupant
+from .models._seat_occupant import Seat as Seat
+from .models._seat_occupant import SeatOccupant as SeatOccupant
+from .models._seat_statics import EquilibriumError as EquilibriumError
+from .models._seat_statics import EquilibriumReport as EquilibriumReport
+from .models._seat_statics import check_equilibrium as check_equilibrium
+from .models._seat_statics import impulse_frequencies as impulse_frequencies
+from .models._seat_statics import linear_modes as linear_modes
+from .models._seat_statics import seat_equilibrium as seat_equilibrium
+from .models._seat_statics import settle as settle
 
 __version__ = "0.1.0"
 

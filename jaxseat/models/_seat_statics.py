@@ -1,0 +1,370 @@
+"""Static equilibrium (H-point), its checks, and natural frequencies of the seat-occupant model.
+
+MODEL.md §5.6–5.7. The equilibrium is found by damped settling from a generic posture (extra
+viscous damping on every coordinate, elastic foam only, the constraint Baumgarte-stabilized),
+then Newton's method on the equilibrium equations. It is then checked:
+
+- stable: the stiffness reduced to the constraint tangent space is positive definite;
+- plausible: torso within 10° of the seat back, hip 0.06–0.18 m above the pan and 0.08–0.20 m in
+  front of the back, ≥ 4 bottom and ≥ 3 back elements in contact, strains ≤ ε_max, foot above the
+  floor (y_f > 0) and the floor pushing (λ > 0).
+
+Natural frequencies come two ways: the undamped linearization on the tangent space, and the
+paper's method, the impulse response of the undamped system with FFT peak picking.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import diffrax
+import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
+from jaxtyping import Array, Float
+
+from .._foam import FoamParams, elastic_stress
+from ._seat_occupant import N_Q, Equilibrium, SeatOccupant
+
+SETTLE_SECONDS = 4.0  # s of damped settling; the slowest settled mode (≈1.7 Hz) is overdamped
+SETTLE_RATE = 15.0  # 1/s, mass-proportional damping added during settling
+NEWTON_ITERATIONS = 30
+RESIDUAL_TOL = 1e-9  # N, N m
+
+
+class EquilibriumError(ValueError):
+    """No stable, plausible static equilibrium was found; the message says what failed."""
+
+
+@dataclasses.dataclass(frozen=True)
+class EquilibriumReport:
+    """A checked static equilibrium (host-side values, SI units; angles in rad)."""
+
+    q: np.ndarray  # (ξ, ζ, θ₁, θ₂, θ₃)
+    lam: float  # constraint multiplier (N)
+    floor_force: float  # floor normal force λ·|∇_D φ| (N)
+    residual: float  # norm of the equilibrium equations (N, N m)
+    strains: np.ndarray  # per element, bottom first
+    forces: np.ndarray  # elastic element forces (N)
+    points: np.ndarray  # A, B, C, D, G1, G2, G3 (m)
+    foot_floor: np.ndarray  # (x_f, y_f) (m)
+    hip_above_pan: float  # m
+    hip_in_front_of_back: float  # m
+    torso_to_back: float  # θ₁ − θ_s (rad)
+    reduced_stiffness_eigenvalues: np.ndarray
+    stable: bool
+    plausible: bool
+    checks: dict[str, bool]
+    n_bottom: int
+
+    @property
+    def equilibrium(self) -> Equilibrium:
+        return Equilibrium(
+            q=jnp.asarray(self.q), lam=jnp.asarray(self.lam), residual=jnp.asarray(self.residual)
+        )
+
+    def summary(self) -> str:
+        q = self.q
+        deg = np.rad2deg(q[2:])
+        nb = self.n_bottom
+        lines = [
+            f"q* = (xi {q[0]:.4f} m, zeta {q[1]:.4f} m, theta1 {deg[0]:.2f} deg, theta2 {deg[1]:.2f} deg, "
+            f"theta3 {deg[2]:.2f} deg)",
+            f"hip {self.hip_above_pan:.4f} m above the pan, "
+            f"{self.hip_in_front_of_back:.4f} m in front of the back",
+            f"floor force {self.floor_force:.2f} N (lambda {self.lam:.2f} N), "
+            f"foot y_f {self.foot_floor[1]:.4f} m",
+            f"bottom strains {np.round(self.strains[:nb], 3).tolist()}, "
+            f"forces sum {self.forces[:nb].sum():.1f} N",
+            f"back strains {np.round(self.strains[nb:], 3).tolist()}, "
+            f"forces sum {self.forces[nb:].sum():.1f} N",
+            f"residual {self.residual:.2e}; stable {self.stable}; plausible {self.plausible}",
+        ]
+        failed = [k for k, ok in self.checks.items() if not ok]
+        if failed:
+            lines.append("failed checks: " + ", ".join(failed))
+        return "\n".join(lines)
+
+
+def elastic_variant(model: SeatOccupant) -> SeatOccupant:
+    """The model without Prony terms and interface friction (for settling and modes)."""
+    return SeatOccupant(
+        occupant=model.occupant,
+        seat=model.seat,
+        foam=model.foam,
+        viscoelastic=0.0,
+        baumgarte_a=model.baumgarte_a,
+        baumgarte_b=model.baumgarte_b,
+        q_guess=model.q_guess,
+        gravity=model.gravity,
+        friction="none",
+        floor_friction=False,
+        newton_iterations=model.newton_iterations,
+    )
+
+
+@eqx.filter_jit
+def settle(model: SeatOccupant, q0: Float[Array, " 5"], seconds: float = SETTLE_SECONDS) -> Array:
+    """Damped settling under gravity from rest at q0 (m, rad); returns the final q.
+
+    Elastic foam, no friction, and an extra damping force −κ·M(q)·q̇ (κ = SETTLE_RATE).
+    Non-finite where the integration fails (e.g. the foot leaves the floor pan's valid branch).
+    """
+    m = elastic_variant(model)
+
+    def rhs(t, y, args):
+        q, qd = y[:N_Q], y[N_Q:]
+        s = jnp.zeros((m.seat.n_elements, m.foam.n_prony))
+        qdd, _, _, kin = m.accelerations(q, qd, s, 0.0)
+        mass, bvec = kin["M"], kin["Jphi"][0]
+        # the extra damping enters like an applied force: solve its share on the tangent space
+        top = jnp.concatenate([mass, -bvec[:, None]], axis=1)
+        bot = jnp.concatenate([bvec, jnp.zeros(1)])[None]
+        extra = jnp.linalg.solve(
+            jnp.concatenate([top, bot]), jnp.concatenate([-SETTLE_RATE * mass @ qd, jnp.zeros(1)])
+        )
+        return jnp.concatenate([qd, qdd + extra[:N_Q]])
+
+    sol = diffrax.diffeqsolve(
+        diffrax.ODETerm(rhs),
+        diffrax.Tsit5(),
+        0.0,
+        seconds,
+        1e-3,
+        jnp.concatenate([q0, jnp.zeros(N_Q)]),
+        stepsize_controller=diffrax.PIDController(rtol=1e-7, atol=1e-9),
+        max_steps=100_000,
+        throw=False,
+    )
+    q = sol.ys[-1, :N_Q]
+    ok = sol.result == diffrax.RESULTS.successful
+    return jnp.where(ok & jnp.all(jnp.isfinite(q)), q, jnp.nan)
+
+
+@eqx.filter_jit
+def _newton(model: SeatOccupant, q0):
+    return model.solve_equilibrium(q0, iterations=NEWTON_ITERATIONS)
+
+
+@eqx.filter_jit
+def _report_arrays(model: SeatOccupant, eq: Equilibrium):
+    q = eq.q
+    m_r, k_r, _, _ = model.reduced_matrices(eq)
+    chol = jnp.linalg.cholesky(m_r)
+    li = jnp.linalg.inv(chol)
+    eig = jnp.linalg.eigvalsh(li @ k_r @ li.T)
+    eps = model.element_strains(q)
+    forces = model.element_areas() * elastic_stress(model.foam, eps)
+    n_p, n_k = model.support_normals()
+    return dict(
+        strains=eps,
+        forces=forces,
+        points=model.points(q),
+        foot_floor=model.foot_floor(q),
+        hip_above_pan=q[:2] @ n_p,
+        hip_in_front=q[:2] @ n_k,
+        floor_factor=model.floor_normal_factor(q),
+        eig=eig,
+        residual=jnp.linalg.norm(model.static_residual(jnp.concatenate([q, eq.lam[None]]))),
+    )
+
+
+def check_equilibrium(model: SeatOccupant, eq: Equilibrium) -> EquilibriumReport:
+    """Stability and plausibility of an equilibrium (MODEL.md §5.6), as a report."""
+    r = {k: np.asarray(v) for k, v in _report_arrays(model, eq).items()}
+    q = np.asarray(eq.q)
+    lam = float(eq.lam)
+    nb = model.seat.n_bottom
+    eps = r["strains"]
+    torso = float(q[2] - model.seat.seat_back_angle)
+    checks = {
+        "torso within 10 deg of the seat back": abs(torso) <= np.deg2rad(10.0),
+        "hip 0.06-0.18 m above the pan": 0.06 <= r["hip_above_pan"] <= 0.18,
+        "hip 0.08-0.20 m in front of the back": 0.08 <= r["hip_in_front"] <= 0.20,
+        ">= 4 bottom elements in contact": int(np.sum(eps[:nb] > 0)) >= 4,
+        ">= 3 back elements in contact": int(np.sum(eps[nb:] > 0)) >= 3,
+        f"strains <= strain_max ({float(model.foam.strain_max):g})": bool(
+            np.all(eps <= float(model.foam.strain_max))
+        ),
+        "foot above the floor (y_f > 0)": r["foot_floor"][1] > 0,
+        "floor pushing (lambda > 0)": lam > 0,
+    }
+    checks = {k: bool(v) for k, v in checks.items()}
+    stable = bool(np.all(r["eig"] > 0))
+    return EquilibriumReport(
+        q=q,
+        lam=lam,
+        floor_force=lam * float(r["floor_factor"]),
+        residual=float(r["residual"]),
+        strains=eps,
+        forces=r["forces"],
+        points=r["points"],
+        foot_floor=r["foot_floor"],
+        hip_above_pan=float(r["hip_above_pan"]),
+        hip_in_front_of_back=float(r["hip_in_front"]),
+        torso_to_back=torso,
+        reduced_stiffness_eigenvalues=r["eig"],
+        stable=stable,
+        plausible=all(checks.values()),
+        checks=checks,
+        n_bottom=nb,
+    )
+
+
+def seat_equilibrium(
+    model: SeatOccupant,
+    q0: Float[Array, " 5"] | None = None,
+    settle_first: bool = True,
+    raise_on_failure=True,
+) -> EquilibriumReport:
+    """Find and check the static equilibrium (host-side; not for use under jit).
+
+    Args:
+        model: the seat-occupant model.
+        q0: starting posture (m, rad); default ``model.q_guess``. A warm start from a
+            neighbouring equilibrium (parameter continuation) should skip settling.
+        settle_first: damped settling before Newton (recommended from a generic posture).
+        raise_on_failure: raise :class:`EquilibriumError` unless the equilibrium converged
+            (residual < 1e-9), is stable and is plausible.
+    """
+    q0 = model.q_guess if q0 is None else jnp.asarray(q0, dtype=float)
+    if not np.all(np.isfinite(np.asarray(q0))):
+        raise EquilibriumError(
+            "no starting posture: the foot cannot reach the floor pan from the generic posture; check "
+            "seat.angles, occupant lengths and the floor geometry (seat.floor_corner_x, seat.floor_depth)"
+        )
+    yf0 = float(model.foot_floor(q0)[1])
+    if yf0 <= 0:
+        raise EquilibriumError(
+            f"the starting posture puts the foot below the floor (y_f = {yf0:.4g} m); raise the hip or "
+            "change the floor geometry (seat.floor_depth)"
+        )
+    q = settle(model, q0) if settle_first else q0
+    if not np.all(np.isfinite(np.asarray(q))):
+        raise EquilibriumError(
+            "damped settling failed (the integration diverged or the foot left the floor pan); the seat "
+            "geometry may allow no seated posture"
+        )
+    eq = _newton(model, q)
+    rep = check_equilibrium(model, eq)
+    if raise_on_failure:
+        if not (np.isfinite(rep.residual) and rep.residual < RESIDUAL_TOL):
+            raise EquilibriumError(
+                f"the static equilibrium did not converge: residual {rep.residual:.3g} after "
+                f"{NEWTON_ITERATIONS} Newton steps (tolerance {RESIDUAL_TOL:g}); try another starting "
+                "posture or check the seat geometry"
+            )
+        if rep.foot_floor[1] <= 0:
+            raise EquilibriumError(
+                f"the equilibrium puts the foot below the floor (y_f = {rep.foot_floor[1]:.4g} m); "
+                "check seat.floor_depth and the occupant's shin length"
+            )
+        if not rep.stable:
+            raise EquilibriumError(
+                "the static equilibrium is unstable (reduced stiffness eigenvalues "
+                f"{np.round(rep.reduced_stiffness_eigenvalues, 2).tolist()}); the seat parameters are past "
+                "a fold of the equilibrium branch. Change them in smaller steps (continuation)\n"
+                + rep.summary()
+            )
+        if not rep.plausible:
+            raise EquilibriumError("the static equilibrium is implausible\n" + rep.summary())
+    return rep
+
+
+# --- natural frequencies -----------------------------------------------------------------------
+def instantaneous_foam(foam: FoamParams) -> FoamParams:
+    """The foam with its Prony relaxation switched off (α = 0): the Prony states then act as a
+    linear spring of modulus Σa, i.e. the instantaneous modulus, without dissipation."""
+    return FoamParams(foam.k, foam.a, jnp.zeros_like(foam.alpha), foam.strain_max)
+
+
+def linear_modes(model: SeatOccupant, eq: Equilibrium, variant: str = "elastic"):
+    """(frequencies Hz, shapes 5×4) of the undamped linearization; variant elastic|viscoelastic."""
+    modulus = 0.0 if variant == "elastic" else model.instantaneous_prony_modulus()
+    return model.modes(eq, modulus)
+
+
+def undamped_variant(model: SeatOccupant, variant: str) -> SeatOccupant:
+    """The conservative model of a mode variant: no dampers, no friction, no Prony loss."""
+    seat = eqx.tree_at(lambda s: s.damping, model.seat, jnp.zeros(()))
+    visco = 0.0 if variant == "elastic" else 1.0
+    foam = model.foam if variant == "elastic" else instantaneous_foam(model.foam)
+    return SeatOccupant(
+        model.occupant,
+        seat,
+        foam,
+        viscoelastic=visco,
+        baumgarte_a=model.baumgarte_a,
+        baumgarte_b=model.baumgarte_b,
+        q_guess=model.q_guess,
+        gravity=model.gravity,
+        friction="none",
+        floor_friction=False,
+        newton_iterations=model.newton_iterations,
+    )
+
+
+@eqx.filter_jit
+def _impulse_record(model: SeatOccupant, eq: Equilibrium, v0, duration: float, dt: float):
+    n = int(round(duration / dt))
+    ts = jnp.arange(n) * dt
+    ns = model.seat.n_elements * model.foam.n_prony
+    y0 = jnp.concatenate([jnp.zeros(N_Q), v0, jnp.zeros(ns)])
+    from ..engine._model import Harmonic
+
+    still = Harmonic(jnp.asarray(1.0), jnp.asarray(0.0))
+    sol = diffrax.diffeqsolve(
+        diffrax.ODETerm(lambda t, y, a: model.vector_field(t, y, still, eq)),
+        diffrax.Tsit5(),
+        0.0,
+        ts[-1],
+        dt,
+        y0,
+        saveat=diffrax.SaveAt(ts=ts),
+        stepsize_controller=diffrax.PIDController(rtol=1e-9, atol=1e-12),
+        max_steps=1_000_000,
+        throw=False,
+    )
+    return sol.ys[:, :N_Q]
+
+
+def impulse_frequencies(
+    model: SeatOccupant,
+    eq: Equilibrium,
+    variant: str = "elastic",
+    n_modes: int = 4,
+    duration: float = 40.0,
+    dt: float = 0.005,
+    speed: float = 1e-4,
+    seed: int = 0,
+) -> np.ndarray:
+    """Natural frequencies (Hz) by the paper's method: free response of the undamped system.
+
+    An impulse gives the occupant a small random velocity on the constraint tangent space
+    (``speed`` m/s or rad/s scale, so the response stays linear); the spectra of the five
+    coordinates (Hann window, 8× zero padding) are summed in power and the ``n_modes`` highest
+    local maxima are refined by parabolic interpolation of the log power.
+    """
+    cons = undamped_variant(model, variant)
+    basis = np.asarray(cons.tangent_basis(eq.q))
+    rng = np.random.default_rng(seed)
+    v0 = basis @ rng.standard_normal(basis.shape[1])
+    v0 = jnp.asarray(speed * v0 / np.linalg.norm(v0))
+    rec = np.asarray(_impulse_record(cons, eq, v0, duration, dt))
+    rec = rec - rec.mean(axis=0)
+    rec = rec / (rec.std(axis=0) + 1e-30)
+    n = rec.shape[0]
+    win = np.hanning(n)[:, None]
+    nfft = 8 * n
+    spec = np.sum(np.abs(np.fft.rfft(rec * win, n=nfft, axis=0)) ** 2, axis=1)
+    freqs = np.fft.rfftfreq(nfft, dt)
+    logp = np.log(spec + 1e-300)
+    interior = np.flatnonzero((logp[1:-1] > logp[:-2]) & (logp[1:-1] >= logp[2:])) + 1
+    interior = interior[freqs[interior] > 0.2]
+    top = interior[np.argsort(logp[interior])[::-1][:n_modes]]
+    out = []
+    for i in sorted(top):
+        a, b, c = logp[i - 1], logp[i], logp[i + 1]
+        shift = 0.5 * (a - c) / (a - 2 * b + c)
+        out.append(freqs[i] + shift * (freqs[1] - freqs[0]))
+    return np.asarray(out)
