@@ -83,22 +83,24 @@ def _progress(total: int, enabled: bool, desc: str, unit: str):
     return tqdm(total=total, disable=not enabled, desc=desc, unit=unit, file=sys.stderr)
 
 
-def _frequency_response(spec: RunSpec, out: Path | None, progress: bool) -> xr.Dataset:
-    foam = foam_from_spec(spec)
-    names = (*_FOAM_BLOCK_FIELDS, "accel_g")
-    grid, values = _point_values(spec, names)
-    n_points = len(values["mass"])
-    models_all = build_foam_blocks(values, foam)
-    _check_equilibria(models_all, values, foam)
+def sweep_chunks(spec: RunSpec, models_all, accels_all: np.ndarray, out: Path | None, progress: bool):
+    """Run the configured sweep over a batched model grid in chunks; returns (flat results, s).
+
+    ``models_all`` has a leading grid-point axis on every array leaf, ``accels_all`` the peak base
+    acceleration (m/s²) per point. Chunks are padded to one compiled shape; with ``out`` and more
+    than one chunk, finished chunks are stored next to it so an interrupted run resumes.
+    Flat results: complex coefficients split into ``coeffs_re``/``coeffs_im`` with dims (point,
+    direction, freq_hz, output, harmonic0), and the per-point flags.
+    """
     settings = _settings(spec)
-    labels = direction_labels(spec.direction)
     freqs = jnp.asarray(spec.freqs)
+    n_points = len(accels_all)
     chunk = min(spec.run["chunk_size"], n_points)
     n_chunks = -(-n_points // chunk)
     store = ChunkStore(out, spec.toml()) if out is not None and n_chunks > 1 else None
     dims = {
-        "coeffs_re": ("direction", "freq_hz", "harmonic0"),
-        "coeffs_im": ("direction", "freq_hz", "harmonic0"),
+        "coeffs_re": ("direction", "freq_hz", "output", "harmonic0"),
+        "coeffs_im": ("direction", "freq_hz", "output", "harmonic0"),
         **{
             k: ("direction", "freq_hz")
             for k in ("converged", "status", "max_strain", "liftoff", "over", "windows", "steps")
@@ -130,9 +132,9 @@ def _frequency_response(spec: RunSpec, out: Path | None, progress: bool) -> xr.D
                 bar.update((i + 1) * unit - bar.n)
                 continue
             models = jax.tree.map(lambda x, i=idx: x[i], models_all)
-            accels = jnp.asarray(values["accel_g"][idx] * G)
+            accels = jnp.asarray(np.asarray(accels_all)[idx])
             res = sweep_grid(models, accels, freqs, settings, spec.direction, use_hook)
-            c = np.asarray(res.coeffs[:, :, :, 0, :])
+            c = np.asarray(res.coeffs)
             jax.effects_barrier()
             data = {
                 "coeffs_re": c.real,
@@ -157,6 +159,56 @@ def _frequency_response(spec: RunSpec, out: Path | None, progress: bool) -> xr.D
     flat = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
     if store is not None:
         store.cleanup()
+    return flat, elapsed
+
+
+def flag_variables(flat: dict, grid: dict, dims: tuple[str, ...], strain_max: float) -> dict:
+    """The per-point status variables of a frequency response (shared by all models)."""
+    return {
+        "converged": variable(dims, unflatten(flat["converged"], grid), "1", "two windows agreed within tol"),
+        "status": variable(
+            dims,
+            unflatten(flat["status"], grid),
+            "1",
+            "solver status code",
+            flag_meanings=" ".join(f"{k}={v.replace(' ', '_')}" for k, v in STATUS_MEANINGS.items()),
+        ),
+        "max_strain": variable(
+            dims, unflatten(flat["max_strain"], grid), "1", "largest foam strain in steady state"
+        ),
+        "strain_out_of_range": variable(
+            dims,
+            unflatten(flat["max_strain"], grid) > strain_max,
+            "1",
+            f"foam strain exceeded strain_max = {strain_max:g} (C1 extension used)",
+        ),
+        "liftoff_fraction": variable(
+            dims,
+            unflatten(flat["liftoff"], grid),
+            "1",
+            "fraction of the period with a foam element that is loaded at rest out of contact",
+        ),
+        "out_of_range_fraction": variable(
+            dims,
+            unflatten(flat["over"], grid),
+            "1",
+            f"fraction of the period with a foam strain beyond strain_max = {strain_max:g}",
+        ),
+        "windows": variable(dims, unflatten(flat["windows"], grid), "1", "analysis windows integrated"),
+        "solver_steps": variable(dims, unflatten(flat["steps"], grid), "1", "solver steps per steady state"),
+    }
+
+
+def _frequency_response(spec: RunSpec, out: Path | None, progress: bool) -> xr.Dataset:
+    foam = foam_from_spec(spec)
+    names = (*_FOAM_BLOCK_FIELDS, "accel_g")
+    grid, values = _point_values(spec, names)
+    models_all = build_foam_blocks(values, foam)
+    _check_equilibria(models_all, values, foam)
+    labels = direction_labels(spec.direction)
+    flat, elapsed = sweep_chunks(spec, models_all, values["accel_g"] * G, out, progress)
+    flat["coeffs_re"] = flat["coeffs_re"][..., 0, :]
+    flat["coeffs_im"] = flat["coeffs_im"][..., 0, :]
 
     g = tuple(grid)
     d3 = (*g, "direction", "freq_hz")
@@ -183,41 +235,7 @@ def _frequency_response(spec: RunSpec, out: Path | None, progress: bool) -> xr.D
             ),
             "mean_offset": variable(d3, coeffs[..., 0].real, "m", "mean of the relative displacement"),
             "base_amplitude": variable(d3, base_amp, "m", "base displacement amplitude accel/omega^2"),
-            "converged": variable(
-                d3, unflatten(flat["converged"], grid), "1", "two windows agreed within tol"
-            ),
-            "status": variable(
-                d3,
-                unflatten(flat["status"], grid),
-                "1",
-                "solver status code",
-                flag_meanings=" ".join(f"{k}={v.replace(' ', '_')}" for k, v in STATUS_MEANINGS.items()),
-            ),
-            "max_strain": variable(
-                d3, unflatten(flat["max_strain"], grid), "1", "largest foam strain in steady state"
-            ),
-            "strain_out_of_range": variable(
-                d3,
-                unflatten(flat["max_strain"], grid) > strain_max,
-                "1",
-                f"foam strain exceeded strain_max = {strain_max:g} (C1 extension used)",
-            ),
-            "liftoff_fraction": variable(
-                d3,
-                unflatten(flat["liftoff"], grid),
-                "1",
-                "fraction of the period with the foam out of contact",
-            ),
-            "out_of_range_fraction": variable(
-                d3,
-                unflatten(flat["over"], grid),
-                "1",
-                f"fraction of the period with the foam strain beyond strain_max = {strain_max:g}",
-            ),
-            "windows": variable(d3, unflatten(flat["windows"], grid), "1", "analysis windows integrated"),
-            "solver_steps": variable(
-                d3, unflatten(flat["steps"], grid), "1", "solver steps per steady state"
-            ),
+            **flag_variables(flat, grid, d3, strain_max),
         },
         coords={
             **coords_for(grid, spec.units),
@@ -316,7 +334,13 @@ def run(config: str | Path | dict, out: str | Path | None = None, progress: bool
     """
     spec = config if isinstance(config, RunSpec) else load_config(config)
     show = spec.run["progress"] if progress is None else progress
-    if spec.analysis == "frequency_response":
+    if spec.model == "seat_occupant":
+        from ._seat_api import run_seat
+
+        ds = run_seat(spec, foam_from_spec(spec), Path(out) if out else None, show)
+        wall = ds.attrs.pop("wall_time_s", None)
+        ds.attrs.update(_attrs(spec, wall))
+    elif spec.analysis == "frequency_response":
         ds = _frequency_response(spec, Path(out) if out else None, show)
     elif spec.analysis == "cyclic_test":
         ds = _cyclic(spec)

@@ -351,6 +351,10 @@ def reproduce(outdir: Path, progress: bool = True) -> dict:
             t0,
         )
 
+    from ._seat_reproduce import reproduce_seat  # Figs. 10-12 (seat-occupant model)
+
+    summary["seat"] = reproduce_seat(outdir, progress)
+
     summary["wall_time_s"] = _f(time.perf_counter() - t_start)
     (outdir / "summary.json").write_text(json.dumps(summary, indent=1))
     if progress:

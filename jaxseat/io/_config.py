@@ -89,7 +89,14 @@ STEADY_KEYS = {
     "max_steps": Key("int", 200_000, "", _positive, ">= 1"),
 }
 
-ANALYSIS_KINDS = ("frequency_response", "equilibrium", "natural_frequency", "cyclic_test")
+ANALYSIS_KINDS = (
+    "frequency_response",
+    "equilibrium",
+    "natural_frequency",
+    "cyclic_test",
+    "modes",
+    "transient",
+)
 ANALYSIS_KEYS = {
     "kind": Key("str", "frequency_response", "", lambda k: k in ANALYSIS_KINDS, f"one of {ANALYSIS_KINDS}"),
 }
@@ -106,11 +113,78 @@ RUN_KEYS = {
     "progress": Key("bool", True, ""),
 }
 
-MODEL_SECTIONS = {"foam_block": FOAM_BLOCK_KEYS, "foam": {}}
+# --- seat-occupant model (MODEL.md §5) ------------------------------------------------------------
+# Grouped scalars: `group = {sub = value}`; each becomes the flat parameter "group_sub", and a list
+# value makes it a grid dimension of that name. Values marked "assumed" are not published in the
+# paper; the defaults are MODEL.md's.
+SEGMENTS = ("torso", "femur", "shin")
+OCCUPANT_GROUPS = {
+    "mass": (dict(torso=34.138, femur=17.844, shin=7.948), "kg", _positive, "> 0"),
+    "inertia": (dict(torso=1.3927, femur=0.3352, shin=0.1973), "kg m^2", _positive, "> 0"),
+    "length": (dict(torso=0.6223, femur=0.5334, shin=0.4572), "m", _positive, "> 0"),
+    # assumed: anthropometric centre-of-mass fractions from the proximal joint
+    "com_fraction": (dict(torso=0.45, femur=0.433, shin=0.433), "1", lambda x: 0 < x < 1, "in (0, 1)"),
+}
+SEAT_GROUPS = {
+    # assumed: free foam thickness of the cushions
+    "foam_thickness": (dict(bottom=0.05, back=0.05), "m", _positive, "> 0"),
+    "area": (dict(bottom=0.116129, back=0.069677), "m^2", _positive, "> 0"),
+    "angles": (
+        dict(seat_pan=4.0, seat_back=110.0, floor_pan=40.0),
+        "deg",
+        lambda x: -90 < x < 180,
+        "in (-90, 180)",
+    ),
+    "mu": (dict(bottom=0.25, back=0.25, floor=0.25), "1", _nonneg, ">= 0"),
+    "floor": (dict(corner_x=0.899, depth=0.163), "m", _positive, "> 0"),
+    # assumed: Baumgarte rates of the floor-pan constraint
+    "baumgarte": (dict(a=20.0, b=20.0), "1/s", _positive, "> 0"),
+}
+SEAT_SCALARS = {
+    "damping": Key("grid_float", 40.0, "N s/m", _nonneg, ">= 0"),
+    "viscoelastic": Key("grid_bool", True, "1"),
+    "slip_velocity": Key("grid_float", 0.01, "m/s", _positive, "> 0"),
+    "friction": Key(
+        "str", "none", "", lambda f: f in ("none", "coulomb", "paper"), "one of none|coulomb|paper"
+    ),
+    "floor_friction": Key("bool", False, ""),
+}
+# Non-scalar seat keys: assumed profile depth polynomials h(s) (ascending powers of s, m) and element
+# stations [first, last] along the segment from the hip (m), per cushion; element counts.
+SEAT_PROFILES = {"bottom": [0.09], "back": [0.10]}
+SEAT_STATIONS = {"bottom": [-0.05, 0.40], "back": [0.05, 0.50]}
+SEAT_ELEMENTS = {"bottom": 7, "back": 7}
+SEAT_KEYS = {
+    **{k: None for k in SEAT_GROUPS},
+    **SEAT_SCALARS,
+    "profile_depth": None,
+    "stations": None,
+    "elements": None,
+}
+
+TRANSIENT_KEYS = {
+    "freq_hz": Key("float", 6.25, "Hz", _positive, "> 0"),
+    "duration": Key("float", 5.0, "s", _positive, "> 0"),
+    "sample_rate": Key("float", 200.0, "Hz", _positive, "> 0"),
+    "conservative": Key("bool", False, ""),
+    "initial_speed": Key("float", 0.0, "m/s", _nonneg, ">= 0"),
+}
+
+MODEL_SECTIONS = {"foam_block": FOAM_BLOCK_KEYS, "foam": {}, "seat_occupant": {}}
 # Analyses each model supports ("foam" is the foam law alone).
-MODEL_ANALYSES = {"foam_block": ANALYSIS_KINDS, "foam": ("cyclic_test",)}
+MODEL_ANALYSES = {
+    "foam_block": ("frequency_response", "equilibrium", "natural_frequency", "cyclic_test"),
+    "foam": ("cyclic_test",),
+    "seat_occupant": ("frequency_response", "equilibrium", "modes", "transient"),
+}
+# Steady-state defaults that differ per model (chosen by measurement; see the README).
+MODEL_STEADY_DEFAULTS = {"seat_occupant": {"rtol": 1e-7, "atol": 1e-9, "continuation_time_constants": 3.0}}
+MODEL_OWN_SECTIONS = {"foam_block": ("foam_block",), "seat_occupant": ("occupant", "seat")}
 TOP_KEYS = {
     "model",
+    "occupant",
+    "seat",
+    "transient",
     "foam",
     "excitation",
     "sweep",
@@ -139,6 +213,8 @@ class RunSpec:
     run: dict[str, Any]
     raw: dict[str, Any] = field(default_factory=dict)
     units: dict[str, str] = field(default_factory=dict)
+    extra: dict[str, Any] = field(default_factory=dict)  # non-grid model settings (seat profiles, ...)
+    transient: dict[str, Any] = field(default_factory=dict)
 
     def toml(self) -> str:
         """The resolved configuration (defaults filled in) as TOML text."""
@@ -279,6 +355,79 @@ def _foam(cfg: dict, base: Path | None) -> dict:
     return out
 
 
+def _group(table: dict, name: str, where: str, spec) -> dict[str, Any]:
+    defaults, unit, check, rule = spec
+    sub = table.get(name, {})
+    if not isinstance(sub, dict):
+        raise ConfigError(
+            f"config key '{where}.{name}' must be a table {{{', '.join(defaults)}}} ({unit}), got {sub!r}"
+        )
+    _check_keys(sub, defaults, f"{where}.{name}")
+    key = Key("grid_float", None, unit, check, rule)
+    return {k: _validate_value(sub.get(k, d), key, f"{where}.{name}.{k}") for k, d in defaults.items()}
+
+
+def _seat_params(cfg: dict) -> tuple[dict, dict, dict, dict]:
+    """Flat seat-occupant parameters, their units, the non-grid settings and the resolved sections."""
+    occ = cfg.get("occupant", {})
+    _check_keys(occ, OCCUPANT_GROUPS, "occupant")
+    seat = cfg.get("seat", {})
+    _check_keys(seat, SEAT_KEYS, "seat")
+    params: dict[str, Any] = {}
+    units: dict[str, str] = {}
+    raw_occ, raw_seat = {}, {}
+    for name, spec in OCCUPANT_GROUPS.items():
+        vals = _group(occ, name, "occupant", spec)
+        raw_occ[name] = vals
+        for k, v in vals.items():
+            params[f"{name}_{k}"] = v
+            units[f"{name}_{k}"] = spec[1]
+    for name, spec in SEAT_GROUPS.items():
+        vals = _group(seat, name, "seat", spec)
+        raw_seat[name] = vals
+        for k, v in vals.items():
+            params[f"{name}_{k}"] = v
+            units[f"{name}_{k}"] = spec[1]
+    extra = {}
+    for k, spec in SEAT_SCALARS.items():
+        v = _validate_value(seat[k], spec, f"seat.{k}") if k in seat else spec.default
+        raw_seat[k] = v
+        if spec.kind.startswith("grid"):
+            params[k] = v
+            units[k] = spec.unit
+        else:
+            extra[k] = v
+    prof = seat.get("profile_depth", {})
+    _check_keys(prof, SEAT_PROFILES, "seat.profile_depth")
+    fl = Key("floats", None, "m")
+    extra["profile_depth"] = {
+        k: _validate_value(prof[k], fl, f"seat.profile_depth.{k}") if k in prof else list(d)
+        for k, d in SEAT_PROFILES.items()
+    }
+    sta = seat.get("stations", {})
+    _check_keys(sta, SEAT_STATIONS, "seat.stations")
+    stations = {}
+    for k, d in SEAT_STATIONS.items():
+        v = _validate_value(sta[k], fl, f"seat.stations.{k}") if k in sta else list(d)
+        if len(v) != 2 or not v[1] > v[0]:
+            raise ConfigError(
+                f"config key 'seat.stations.{k}' must be [first, last] in m with last > first, got {v!r}"
+            )
+        stations[k] = v
+    extra["stations"] = stations
+    els = seat.get("elements", {})
+    _check_keys(els, SEAT_ELEMENTS, "seat.elements")
+    ik = Key("int", None, "", lambda n: n >= 1, ">= 1")
+    extra["elements"] = {
+        k: _validate_value(els[k], ik, f"seat.elements.{k}") if k in els else d
+        for k, d in SEAT_ELEMENTS.items()
+    }
+    raw_seat.update(
+        profile_depth=extra["profile_depth"], stations=extra["stations"], elements=extra["elements"]
+    )
+    return params, units, extra, {"occupant": raw_occ, "seat": raw_seat}
+
+
 def load_config(config: str | Path | dict) -> RunSpec:
     """Validate a run configuration given as a TOML path or a dict; return a :class:`RunSpec`."""
     base = None
@@ -307,12 +456,22 @@ def load_config(config: str | Path | dict) -> RunSpec:
         raise ConfigError(
             f"config key 'model' = {model!r} is unknown; choose one of {sorted(MODEL_SECTIONS)}"
         )
-    for other in MODEL_SECTIONS:
-        if other not in (model, "foam") and other in cfg:
-            raise ConfigError(f"config section '{other}' does not apply to model = {model!r}; remove it")
+    own = MODEL_OWN_SECTIONS.get(model, ())
+    for other_model, sections in MODEL_OWN_SECTIONS.items():
+        for other in sections:
+            if other not in own and other in cfg:
+                raise ConfigError(
+                    f"config section '{other}' belongs to model = {other_model!r}, not {model!r}; remove it"
+                )
 
     schema = MODEL_SECTIONS[model]
-    params = _section(cfg, model, schema) if schema else {}
+    units: dict[str, str] = {}
+    extra: dict[str, Any] = {}
+    raw_model: dict[str, Any] = {}
+    if model == "seat_occupant":
+        params, units, extra, raw_model = _seat_params(cfg)
+    else:
+        params = _section(cfg, model, schema) if schema else {}
     excitation = _section(cfg, "excitation", EXCITATION_KEYS)
     default_kind = MODEL_ANALYSES[model][0]
     analysis_tab = {"kind": default_kind, **cfg.get("analysis", {})}
@@ -334,7 +493,16 @@ def load_config(config: str | Path | dict) -> RunSpec:
         freqs = parse_freqs(sweep_tab["freq_hz"])
     else:
         freqs = parse_freqs(sweep_tab["freq_hz"]) if "freq_hz" in sweep_tab else []
-    steady = _section(cfg, "steady_state", STEADY_KEYS)
+    steady_schema = {
+        k: (
+            Key(v.kind, MODEL_STEADY_DEFAULTS[model][k], v.unit, v.check, v.rule)
+            if k in MODEL_STEADY_DEFAULTS.get(model, {})
+            else v
+        )
+        for k, v in STEADY_KEYS.items()
+    }
+    steady = _section(cfg, "steady_state", steady_schema)
+    transient = _section(cfg, "transient", TRANSIENT_KEYS)
     if steady["samples_per_cycle"] <= 2 * sweep["harmonics"]:
         raise ConfigError(
             f"config key 'steady_state.samples_per_cycle' = {steady['samples_per_cycle']} must exceed "
@@ -344,9 +512,9 @@ def load_config(config: str | Path | dict) -> RunSpec:
     foam = _foam(cfg, base)
 
     grid: dict[str, list] = {}
-    units: dict[str, str] = {}
     for k, v in params.items():
-        units[k] = schema[k].unit
+        if k not in units:
+            units[k] = schema[k].unit
         if isinstance(v, list):
             grid[k] = v
     units["accel_g"] = "g"
@@ -354,18 +522,21 @@ def load_config(config: str | Path | dict) -> RunSpec:
         grid["accel_g"] = excitation["accel_g"]
     params = {**params, "accel_g": excitation["accel_g"]}
 
+    model_sections = raw_model or {model: {k: v for k, v in params.items() if k != "accel_g"}}
     raw = {
         "model": model,
-        model: {k: v for k, v in params.items() if k != "accel_g"},
+        **model_sections,
         "foam": foam,
         "excitation": excitation,
-        "sweep": {**sweep, "freq_hz": freqs},
+        "sweep": {**sweep, **({"freq_hz": freqs} if freqs else {})},
         "steady_state": steady,
         "analysis": {"kind": analysis},
         "run": run,
     }
     if analysis == "cyclic_test":
         raw = {"model": model, "foam": foam, "analysis": {"kind": analysis}, "cyclic_test": cyclic}
+    if analysis == "transient":
+        raw["transient"] = transient
     return RunSpec(
         model=model,
         params=params,
@@ -380,4 +551,6 @@ def load_config(config: str | Path | dict) -> RunSpec:
         run=run,
         raw=raw,
         units=units,
+        extra=extra,
+        transient=transient,
     )

@@ -554,10 +554,16 @@ class SeatOccupant(SteadyStateModel):
         return Equilibrium(q=x[:N_Q], lam=x[N_Q], residual=jnp.linalg.norm(r[:N_Q]) + 0.0 * r[N_Q])
 
     def tangent_basis(self, q) -> Float[Array, "5 4"]:
-        """Orthonormal basis of the constraint tangent space (null space of ∇φ)."""
+        """Orthonormal basis of the constraint tangent space (null space of ∇φ), differentiable.
+
+        A Householder reflection maps e_ξ onto ±∇φ/|∇φ|; its other four columns span the
+        complement. ∂φ/∂ξ = −1 always (φ contains −x_f), so the reflection is well conditioned.
+        """
         bvec = jax.grad(self.constraint)(q)
-        _, _, vt = jnp.linalg.svd(bvec[None, :], full_matrices=True)
-        return vt[1:].T
+        u = bvec / jnp.linalg.norm(bvec)
+        v = u + jnp.sign(u[0]) * jnp.eye(N_Q)[0]
+        house = jnp.eye(N_Q) - 2.0 * jnp.outer(v, v) / (v @ v)
+        return house[:, 1:]
 
     def reduced_matrices(self, eq: Equilibrium, prony_modulus=0.0):
         """Undamped linearization on the constraint tangent space: (M_r, K_r, C_r, N).

@@ -19,6 +19,7 @@ import dataclasses
 
 import diffrax
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
@@ -368,3 +369,43 @@ def impulse_frequencies(
         shift = 0.5 * (a - c) / (a - 2 * b + c)
         out.append(freqs[i] + shift * (freqs[1] - freqs[0]))
     return np.asarray(out)
+
+
+def linear_response(model: SeatOccupant, eq: Equilibrium, freq_hz, accel) -> Array:
+    """Closed-form small-amplitude response: complex harmonic-1 amplitudes of q − q* (m, rad).
+
+    The linearization on the constraint tangent space, with the Prony terms as the complex
+    modulus E*(ω) = Σ a_i·iω/(iω + α_i) on contacting elements (times ``model.viscoelastic``) and
+    the element dampers: [K_r + Nᵀ Jᵀ diag(A t E*) J N + iω C_r − ω² M_r] X_r = −Nᵀ (Σ m ∂y_G/∂q) Z̈,
+    with Z̈ = −i·accel the complex amplitude of z̈ = accel·sin(ωt) in the x ~ Re(X e^{iωt})
+    convention of the engine. Friction is left out (it is zero at rest for "none"/"coulomb").
+    """
+    m_r, k_r, c_r, basis = model.reduced_matrices(eq)
+    q = eq.q
+    w = 2 * jnp.pi * jnp.asarray(freq_hz, dtype=float)
+    foam = model.foam
+    e_star = model.viscoelastic * jnp.sum(foam.a * 1j * w / (1j * w + foam.alpha))
+    jac = jax.jacfwd(model.element_strains)(q) @ basis
+    contact = (model.element_strains(q) > 0).astype(q.dtype)
+    at = model.element_areas() * model.thickness() * contact
+    k_v = jac.T @ ((at * e_star)[:, None] * jac)
+    dyn = k_r + k_v + 1j * w * c_r - w**2 * m_r
+    load = -basis.T @ (model.occupant.mass @ jax.jacfwd(model.com_heights)(q)) * (-1j * accel)
+    return basis @ jnp.linalg.solve(dyn, load)
+
+
+def storage_natural_frequencies(model: SeatOccupant, eq: Equilibrium, iterations: int = 30) -> Array:
+    """Natural frequencies (Hz) with the Prony storage modulus taken at each mode's own frequency:
+    the fixed points f_k = f_k(E'(2π f_k)), by fixed-point iteration from the elastic values."""
+    from .._foam import storage_loss_modulus
+
+    f0, _ = model.modes(eq, 0.0)
+
+    def one(k):
+        def body(_, f):
+            e1, _ = storage_loss_modulus(model.foam, 2 * jnp.pi * f)
+            return model.modes(eq, model.viscoelastic * e1)[0][k]
+
+        return jax.lax.fori_loop(0, iterations, body, f0[k])
+
+    return jnp.stack([one(k) for k in range(f0.shape[0])])
