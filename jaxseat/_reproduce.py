@@ -1,4 +1,6 @@
-"""Regenerate the seed paper's foam-block figures (Figs. 1, 6, 7, 8(a–c), 9(a–d)) with jaxseat.
+"""Regenerate the seed paper's figures with jaxseat: the foam law and foam block (Figs. 1, 6, 7,
+8(a–c), 9(a–d)) here, and the seat occupant (Figs. 10–12, posture, modes table) through
+:func:`jaxseat._seat_reproduce.reproduce_seat`.
 
 ``jaxseat reproduce --out DIR`` (or :func:`reproduce`) writes, per figure, a PNG, the NetCDF data
 behind it and the resolved TOML config of the run that produced it. Figs. 8 and 9 come in both foam
