@@ -173,6 +173,13 @@ def _polyval(coeffs, s):
     return acc
 
 
+def reduced_eigen(m_r, k_r):
+    """Eigenvalues ω² (ascending) and M_r-normalized eigenvectors of K_r φ = ω² M_r φ."""
+    li = jnp.linalg.inv(jnp.linalg.cholesky(m_r))
+    lam, v = jnp.linalg.eigh(li @ k_r @ li.T)
+    return lam, li.T @ v
+
+
 class Equilibrium(eqx.Module):
     """Static equilibrium: q* (m, rad), the constraint multiplier λ (N, floor force = λ·|∇_D φ|),
     and the norm of the residual of the equilibrium equations (N, N m)."""
@@ -590,10 +597,8 @@ class SeatOccupant(SteadyStateModel):
         component is positive. Frequencies are NaN for a non-positive stiffness eigenvalue.
         """
         m_r, k_r, _, basis = self.reduced_matrices(eq, prony_modulus)
-        chol = jnp.linalg.cholesky(m_r)
-        li = jnp.linalg.inv(chol)
-        lam, v = jnp.linalg.eigh(li @ k_r @ li.T)
-        shapes = basis @ (li.T @ v)
+        lam, phi = reduced_eigen(m_r, k_r)
+        shapes = basis @ phi
         big = jnp.take_along_axis(shapes, jnp.argmax(jnp.abs(shapes), axis=0)[None], axis=0)
         shapes = shapes * jnp.sign(big)
         freqs = jnp.where(lam > 0, jnp.sqrt(jnp.abs(lam)), jnp.nan) / (2 * jnp.pi)
@@ -655,10 +660,7 @@ class SeatOccupant(SteadyStateModel):
         """
         eq = self.prepare() if aux is None else aux
         m_r, k_r, c_r, basis = self.reduced_matrices(eq)
-        chol = jnp.linalg.cholesky(m_r)
-        li = jnp.linalg.inv(chol)
-        _, v = jnp.linalg.eigh(li @ k_r @ li.T)
-        phi = li.T @ v  # mass-normalized
+        _, phi = reduced_eigen(m_r, k_r)  # mass-normalized
         decay = 0.5 * jnp.diag(phi.T @ c_r @ phi)  # ζω per mode (1/s)
         mech = 1.0 / jnp.maximum(jnp.min(decay), 1e-6)
 

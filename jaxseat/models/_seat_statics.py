@@ -25,7 +25,7 @@ import numpy as np
 from jaxtyping import Array, Float
 
 from .._foam import FoamParams, elastic_stress
-from ._seat_occupant import N_Q, Equilibrium, SeatOccupant
+from ._seat_occupant import N_Q, Equilibrium, SeatOccupant, reduced_eigen
 
 SETTLE_SECONDS = 4.0  # s of damped settling; the slowest settled mode (≈1.7 Hz) is overdamped
 SETTLE_RATE = 15.0  # 1/s, mass-proportional damping added during settling
@@ -87,13 +87,13 @@ class EquilibriumReport:
         return "\n".join(lines)
 
 
-def elastic_variant(model: SeatOccupant) -> SeatOccupant:
-    """The model without Prony terms and interface friction (for settling and modes)."""
+def _frictionless(model: SeatOccupant, viscoelastic: float, seat=None, foam=None) -> SeatOccupant:
+    """A copy of ``model`` without interface and floor friction (friction is a static field)."""
     return SeatOccupant(
         occupant=model.occupant,
-        seat=model.seat,
-        foam=model.foam,
-        viscoelastic=0.0,
+        seat=model.seat if seat is None else seat,
+        foam=model.foam if foam is None else foam,
+        viscoelastic=viscoelastic,
         baumgarte_a=model.baumgarte_a,
         baumgarte_b=model.baumgarte_b,
         q_guess=model.q_guess,
@@ -102,6 +102,11 @@ def elastic_variant(model: SeatOccupant) -> SeatOccupant:
         floor_friction=False,
         newton_iterations=model.newton_iterations,
     )
+
+
+def elastic_variant(model: SeatOccupant) -> SeatOccupant:
+    """The model without Prony terms and interface friction (for settling and modes)."""
+    return _frictionless(model, 0.0)
 
 
 @eqx.filter_jit
@@ -150,10 +155,7 @@ def _newton(model: SeatOccupant, q0):
 @eqx.filter_jit
 def _report_arrays(model: SeatOccupant, eq: Equilibrium):
     q = eq.q
-    m_r, k_r, _, _ = model.reduced_matrices(eq)
-    chol = jnp.linalg.cholesky(m_r)
-    li = jnp.linalg.inv(chol)
-    eig = jnp.linalg.eigvalsh(li @ k_r @ li.T)
+    eig, _ = reduced_eigen(*model.reduced_matrices(eq)[:2])
     eps = model.element_strains(q)
     forces = model.element_areas() * elastic_stress(model.foam, eps)
     n_p, n_k = model.support_normals()
@@ -288,21 +290,9 @@ def linear_modes(model: SeatOccupant, eq: Equilibrium, variant: str = "elastic")
 def undamped_variant(model: SeatOccupant, variant: str) -> SeatOccupant:
     """The conservative model of a mode variant: no dampers, no friction, no Prony loss."""
     seat = eqx.tree_at(lambda s: s.damping, model.seat, jnp.zeros(()))
-    visco = 0.0 if variant == "elastic" else 1.0
-    foam = model.foam if variant == "elastic" else instantaneous_foam(model.foam)
-    return SeatOccupant(
-        model.occupant,
-        seat,
-        foam,
-        viscoelastic=visco,
-        baumgarte_a=model.baumgarte_a,
-        baumgarte_b=model.baumgarte_b,
-        q_guess=model.q_guess,
-        gravity=model.gravity,
-        friction="none",
-        floor_friction=False,
-        newton_iterations=model.newton_iterations,
-    )
+    if variant == "elastic":
+        return _frictionless(model, 0.0, seat=seat)
+    return _frictionless(model, 1.0, seat=seat, foam=instantaneous_foam(model.foam))
 
 
 @eqx.filter_jit
