@@ -49,5 +49,7 @@ from .models._seat_statics import settle as settle
 __version__ = "0.1.0"
 
 from ._api import run as run  # noqa: E402
+from ._fit_api import FitResult as FitResult  # noqa: E402
+from ._fit_api import fit as fit  # noqa: E402
 from .io._config import ConfigError as ConfigError  # noqa: E402
-from .io._config import load_config as load_config
+from .io._config import load_config as load_config  # noqa: E402

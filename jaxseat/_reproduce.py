@@ -215,8 +215,9 @@ def _panel_title(letter: str, text: str) -> str:
     return f"({letter}) {text}"
 
 
-def reproduce(outdir: Path, progress: bool = True) -> dict:
-    """Write Figs. 1, 6, 7, 8(a–c) and 9(a–d) (PNG + NetCDF + TOML) into ``outdir``.
+def reproduce(outdir: Path, progress: bool = True, with_fits: bool = False) -> dict:
+    """Write Figs. 1, 6, 7, 8(a–c), 9(a–d) and the seat's Figs. 10–12 (PNG + NetCDF + TOML) into
+    ``outdir``; ``with_fits`` adds the identification experiments under ``outdir/fits``.
 
     Returns the key numbers (also written to ``outdir/summary.json``): compressions, natural
     frequencies, the Fig. 8/9 peaks and harmonic observations per foam mode, and the convergence
@@ -356,6 +357,10 @@ def reproduce(outdir: Path, progress: bool = True) -> dict:
     from ._seat_reproduce import reproduce_seat  # Figs. 10-12 (seat-occupant model)
 
     summary["seat"] = reproduce_seat(outdir, progress)
+    if with_fits:  # identification experiments (issue 4): results/fits/
+        from ._fit_reproduce import reproduce_fits
+
+        summary["fits"] = reproduce_fits(outdir / "fits", progress)
 
     summary["wall_time_s"] = _f(time.perf_counter() - t_start)
     (outdir / "summary.json").write_text(json.dumps(summary, indent=1))

@@ -63,6 +63,10 @@ class SteadyStateSettings(eqx.Module):
         rtol, atol: the integrator's step-size tolerances (relative, absolute in state units).
         solver: "tsit5" | "dopri5" | "dopri8".
         max_steps: step limit per solve (transient or one window).
+        adjoint: how diffrax differentiates a solve: "forward" (``diffrax.ForwardMode``:
+            forward-mode derivatives, ``jax.jvp``/``jax.jacfwd``, which the convergence loop of
+            :func:`steady_state` also needs; the fitters use it) or "recursive"
+            (``RecursiveCheckpointAdjoint``: reverse mode through :func:`integrate` alone).
     """
 
     harmonics: int = eqx.field(static=True, default=3)
@@ -81,6 +85,7 @@ class SteadyStateSettings(eqx.Module):
     atol: float = eqx.field(static=True, default=1e-10)
     solver: str = eqx.field(static=True, default="tsit5")
     max_steps: int = eqx.field(static=True, default=200_000)
+    adjoint: str = eqx.field(static=True, default="forward")
 
     def __check_init__(self):
         if self.harmonics < 1:
@@ -106,6 +111,8 @@ class SteadyStateSettings(eqx.Module):
             raise ValueError("steady_state transient lengths (cycles, seconds, time constants) must be >= 0")
         if not (self.tol > 0 and self.rtol > 0 and self.atol > 0):
             raise ValueError("steady_state.tol, rtol and atol must be > 0")
+        if self.adjoint not in ("forward", "recursive"):
+            raise ValueError(f"steady_state.adjoint = {self.adjoint!r}; choose 'forward' or 'recursive'")
         if self.solver not in _SOLVERS:
             raise ValueError(f"steady_state.solver = {self.solver!r}; choose one of {sorted(_SOLVERS)}")
 
@@ -182,6 +189,9 @@ def integrate(
         saveat=saveat,
         stepsize_controller=controller,
         max_steps=settings.max_steps,
+        adjoint=diffrax.ForwardMode()
+        if settings.adjoint == "forward"
+        else diffrax.RecursiveCheckpointAdjoint(),
         throw=False,
     )
     y_end = sol.ys[-1]

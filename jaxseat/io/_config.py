@@ -170,6 +170,74 @@ TRANSIENT_KEYS = {
     "initial_speed": Key("float", 0.0, "m/s", _nonneg, ">= 0"),
 }
 
+# [fit] (parameter identification from frequency-response data; jaxseat.fit / `jaxseat fit`).
+FIT_KEYS = {
+    "data": Key("str", None, "path to a CSV or jaxseat NetCDF frequency-response file"),
+    "parameters": Key("table", None, "name = {init, lower, upper, transform}"),
+    "outputs": Key("strs", None, "model outputs to fit (default: all in the data)"),
+    "loss": Key("str", "log", "", lambda x: x in ("log", "linear"), "log | linear"),
+    "phase_weight": Key(
+        "float", 0.0, "weight of a phase residual (rad) vs a log-amplitude one", _nonneg, ">= 0"
+    ),
+    "starts": Key("int", 1, "configured init + Latin-hypercube starts", _positive, ">= 1"),
+    "seed": Key("int", 0, "", _nonneg, ">= 0"),
+    "adam_steps": Key("int", 60, "", _nonneg, ">= 0"),
+    "learning_rate": Key("float", 0.05, "unconstrained units per step", _positive, "> 0"),
+    "lbfgs_steps": Key("int", 40, "", _nonneg, ">= 0"),
+    "ftol": Key("float", 1e-10, "relative loss change", _positive, "> 0"),
+    "gtol": Key("float", 1e-9, "gradient norm (unconstrained units)", _positive, "> 0"),
+    "identifiability_tol": Key("float", 1e-6, "eigenvalue / largest", _positive, "> 0"),
+    "failed_penalty": Key("float", 5.0, "residual given to a row whose solve failed", _positive, "> 0"),
+}
+FIT_PARAM_KEYS = ("init", "lower", "upper", "transform")
+
+
+def fit_section(cfg: dict) -> dict:
+    """The validated [fit] table (defaults filled in); parameter names are checked by the fitter."""
+    tab = cfg.get("fit", {})
+    _check_keys(tab, FIT_KEYS, "fit")
+    out: dict[str, Any] = {}
+    for k, spec in FIT_KEYS.items():
+        if k not in tab:
+            if spec.default is not None:
+                out[k] = spec.default
+            continue
+        v = tab[k]
+        if spec.kind == "table":
+            if not isinstance(v, dict) or not v:
+                raise ConfigError(
+                    "config key 'fit.parameters' must be a non-empty table: name = {init, lower, upper}, "
+                    "e.g. parameters = { damping = { init = 5.0, lower = 0.1, upper = 100.0 } }"
+                )
+            params = {}
+            for name, p in v.items():
+                where = f"fit.parameters.{name}"
+                if not isinstance(p, dict):
+                    raise ConfigError(
+                        f"config key '{where}' must be a table {{init, lower, upper}}, got {p!r}"
+                    )
+                _check_keys(p, dict.fromkeys(FIT_PARAM_KEYS), where)
+                entry = {}
+                for kk in ("init", "lower", "upper"):
+                    if kk in p:
+                        entry[kk] = _num(p[kk], f"{where}.{kk}", "float")
+                if "transform" in p:
+                    entry["transform"] = _validate_value(
+                        p["transform"], Key("str", None, ""), f"{where}.transform"
+                    )
+                params[name] = entry
+            out[k] = params
+        elif spec.kind == "strs":
+            if not isinstance(v, list) or not v or not all(isinstance(x, str) for x in v):
+                raise ConfigError(f"config key 'fit.{k}' must be a non-empty list of output names")
+            out[k] = list(v)
+        else:
+            out[k] = _validate_value(v, spec, f"fit.{k}")
+    if "parameters" not in out:
+        raise ConfigError("config key 'fit.parameters' is missing: name the model fields to fit")
+    return out
+
+
 MODEL_SECTIONS = {"foam_block": FOAM_BLOCK_KEYS, "foam": {}, "seat_occupant": {}}
 # Analyses each model supports ("foam" is the foam law alone).
 MODEL_ANALYSES = {
@@ -192,6 +260,7 @@ TOP_KEYS = {
     "analysis",
     "run",
     "cyclic_test",
+    "fit",
     *(k for k in MODEL_SECTIONS if k != "foam"),
 }
 
@@ -215,6 +284,7 @@ class RunSpec:
     units: dict[str, str] = field(default_factory=dict)
     extra: dict[str, Any] = field(default_factory=dict)  # non-grid model settings (seat profiles, ...)
     transient: dict[str, Any] = field(default_factory=dict)
+    fit: dict[str, Any] = field(default_factory=dict)  # the [fit] table, empty when absent
 
     def toml(self) -> str:
         """The resolved configuration (defaults filled in) as TOML text."""
@@ -485,7 +555,12 @@ def load_config(config: str | Path | dict) -> RunSpec:
     sweep_tab = cfg.get("sweep", {})
     _check_keys(sweep_tab, SWEEP_KEYS, "sweep")
     sweep = _section({"sweep": {k: v for k, v in sweep_tab.items() if k != "freq_hz"}}, "sweep", SWEEP_KEYS)
-    if analysis == "frequency_response":
+    fit = fit_section(cfg) if "fit" in cfg else {}
+    if fit and analysis != "frequency_response":
+        raise ConfigError(
+            f"config section 'fit' needs analysis.kind = 'frequency_response', got {analysis!r}"
+        )
+    if analysis == "frequency_response" and not ("freq_hz" not in sweep_tab and fit):
         if "freq_hz" not in sweep_tab:
             raise ConfigError(
                 "config key 'sweep.freq_hz' is missing: give a list of Hz or {start, stop, step}"
@@ -553,4 +628,5 @@ def load_config(config: str | Path | dict) -> RunSpec:
         units=units,
         extra=extra,
         transient=transient,
+        fit=fit,
     )
