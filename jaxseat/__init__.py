@@ -51,5 +51,6 @@ __version__ = "0.1.0"
 from ._api import run as run  # noqa: E402
 from ._fit_api import FitResult as FitResult  # noqa: E402
 from ._fit_api import fit as fit  # noqa: E402
+from ._fit_api import simulate as simulate  # noqa: E402
 from .io._config import ConfigError as ConfigError  # noqa: E402
 from .io._config import load_config as load_config  # noqa: E402

@@ -24,7 +24,7 @@ import tomli_w
 
 from .engine._model import G
 from .fit._address import Address, addresses, resolve
-from .fit._frf import LOSSES, FrfIndex, FrfProblem
+from .fit._frf import LOSSES, FrfIndex, FrfProblem, predict
 from .fit._optimize import OptimizerSettings, Optimum, minimize
 from .fit._transforms import Bounded
 from .io._config import ConfigError, RunSpec, load_config
@@ -324,6 +324,41 @@ def _progress_bar(total: int, enabled: bool):
     return bar, hook
 
 
+def _table_of(spec: RunSpec, data, base: Path | None) -> dict:
+    outputs = tuple(spec.fit.get("outputs", ())) or None
+    if data is None:
+        if "data" not in spec.fit:
+            raise ConfigError("config key 'fit.data' is missing: give a CSV or NetCDF file")
+        path = Path(spec.fit["data"])
+        if base is not None and not path.is_absolute() and (base / path).exists():
+            path = base / path
+        return read_frf_data(path, outputs)
+    if isinstance(data, str | Path):
+        return read_frf_data(data, outputs)
+    return validate_table(dict(data))
+
+
+def simulate(config: str | Path | dict | RunSpec, data: dict | str | Path | None = None) -> dict:
+    """The model's values on the rows of a data table, at the fit parameters' start values.
+
+    Returns a copy of the table with ``amplitude`` and ``phase`` replaced by the model's (e.g. to
+    make synthetic data for a recovery study, with the truth as ``init``). Rows whose solve
+    failed are dropped, and their count is in the ``"failed"`` entry.
+    """
+    base = Path(config).parent if isinstance(config, str | Path) else None
+    spec = config if isinstance(config, RunSpec) else load_config(config)
+    if not spec.fit:
+        raise ConfigError("the config has no [fit] table; add fit.parameters (and the rows as data)")
+    problem, params, _, table, _, _ = build_problem(spec, _table_of(spec, data, base))
+    x, status = predict(problem, jnp.asarray([[b.init for b in params]]))
+    ok = np.asarray(status[0]) == 0
+    out = {k: v[ok] for k, v in table.items()}
+    out["amplitude"] = np.abs(np.asarray(x[0]))[ok]
+    out["phase"] = np.angle(np.asarray(x[0]))[ok]
+    out["failed"] = int((~ok).sum())
+    return out
+
+
 def fit(
     config: str | Path | dict | RunSpec,
     data: dict | str | Path | None = None,
@@ -341,17 +376,7 @@ def fit(
     spec = config if isinstance(config, RunSpec) else load_config(config)
     if not spec.fit:
         raise ConfigError("the config has no [fit] table; add fit.data and fit.parameters")
-    if data is None:
-        if "data" not in spec.fit:
-            raise ConfigError("config key 'fit.data' is missing: give a CSV or NetCDF file")
-        path = Path(spec.fit["data"])
-        if base is not None and not path.is_absolute() and (base / path).exists():
-            path = base / path
-        table = read_frf_data(path, tuple(spec.fit.get("outputs", ())) or None)
-    elif isinstance(data, str | Path):
-        table = read_frf_data(data, tuple(spec.fit.get("outputs", ())) or None)
-    else:
-        table = validate_table(dict(data))
+    table = _table_of(spec, data, base)
     t0 = time.perf_counter()
     problem, params, addrs, table, freqs, conds = build_problem(spec, table)
     fit_tab = spec.fit
@@ -372,9 +397,8 @@ def fit(
     finally:
         bar.close()
 
-    predict = jax.jit(jax.vmap(problem.coefficients))
     both = jnp.asarray(np.stack([opt.theta, [b.init for b in params]]))
-    x, status = predict(both)
+    x, status = predict(problem, both)
     x_fit, x_init = np.asarray(x[0]), np.asarray(x[1])
     n_failed = int(np.sum(np.asarray(status[0]) != 0))
     names = [a.name for a in addrs]

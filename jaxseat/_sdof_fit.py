@@ -29,7 +29,9 @@ from .io._config import load_config
 
 PAPER_PEAKS_HZ = {0.01: 3.5, 0.2: 2.8}  # Fig. 8(a), 8(c): 2.5 kg block
 MASS = 2.5  # kg
-GRID = {"elastic": (2.0, 4.5, 0.05), "viscoelastic": (2.0, 7.0, 0.05)}  # Hz: start, stop, step
+# Hz: start, stop, step. The viscoelastic model's peaks span 3–6.5 Hz as the Prony scale moves,
+# so its grid is wider and, to keep the creep-limited continuation sweeps affordable, coarser.
+GRID = {"elastic": (2.0, 4.5, 0.05), "viscoelastic": (2.0, 7.0, 0.1)}
 # Steady-state plan of the fits: the engine defaults, except a tighter convergence test.
 STEADY = {"tol": 1e-6}
 VARIANT_PARAMETERS = {
@@ -72,7 +74,7 @@ def variant_config(variant: str, damping: float = 10.0, a_scale: float = 1.0) ->
     return cfg
 
 
-def fit_variant(variant: str, starts: int = 3, lbfgs_steps: int = 12, progress=None) -> dict:
+def fit_variant(variant: str, starts: int = 3, lbfgs_steps: int = 10, progress=None) -> dict:
     """Fit one variant to the paper's two peaks; returns the fitted values and peaks (host)."""
     cfg = variant_config(variant)
     cfg["fit"] = {"parameters": VARIANT_PARAMETERS[variant]}

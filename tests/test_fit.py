@@ -159,33 +159,44 @@ def test_foam_block_recovers_damping_and_stiffness_scale():
 
 
 def test_seat_recovers_element_damping():
-    """Seat (elastic foam + dampers), synthetic H-point FRF (hip_x and hip_z, harmonic 1) at
-    0.005 g, 1 % noise; truth c = 40 N s/m per element, start 25."""
+    """Seat (elastic foam + dampers), synthetic H-point FRF (hip_x and hip_z, harmonic 1, four
+    frequencies) at 0.005 g made by jaxseat.simulate at c = 40 N s/m per element, 1 % noise;
+    the fit starts at 25 N s/m."""
     steady = {
         "transient_cycles": 5.0,
         "transient_seconds": 1.0,
-        "transient_time_constants": 8.0,
+        "transient_time_constants": 8.0,  # τ = 1.9 s: the slowest damped mode of the elastic seat
         "tol": 1e-4,
         "max_windows": 16,
         "window_cycles": 2,
     }
-    truth = {
-        "model": "seat_occupant",
-        "seat": {"damping": 40.0, "viscoelastic": False},
-        "excitation": {"accel_g": 0.005},
-        "sweep": {"freq_hz": [3.0, 4.5, 5.75, 7.0], "harmonics": 1, "direction": "independent"},
-        "steady_state": steady,
-        "run": {"progress": False},
+    freqs = [3.0, 4.5, 5.75, 7.0]
+    rows = {
+        "freq_hz": np.tile(freqs, 2),
+        "accel_g": np.full(8, 0.005),
+        "harmonic": np.ones(8, int),
+        "amplitude": np.ones(8),
+        "output": np.repeat(["hip_x", "hip_z"], 4),
     }
-    table = table_from_dataset(jaxseat.run(truth))
-    assert len(table["freq_hz"]) == 8
+
+    def config(c):
+        return {
+            "model": "seat_occupant",
+            "seat": {"damping": 40.0, "viscoelastic": False},
+            "excitation": {"accel_g": 0.005},
+            "sweep": {"harmonics": 1, "direction": "independent"},
+            "steady_state": steady,
+            "run": {"progress": False},
+            "fit": {
+                "parameters": {"seat.damping": {"init": c, "lower": 1.0, "upper": 400.0}},
+                "adam_steps": 0,
+            },
+        }
+
+    table = jaxseat.simulate(config(40.0), rows)
+    assert table.pop("failed") == 0 and len(table["freq_hz"]) == 8
     table = _noisy(table, 0.01, seed=2)
-    cfg = {
-        **truth,
-        "seat": {"damping": 25.0, "viscoelastic": False},
-        "fit": {"parameters": {"seat.damping": {"lower": 1.0, "upper": 400.0}}, "adam_steps": 0},
-    }
-    res = jaxseat.fit(cfg, data=table, progress=False)
+    res = jaxseat.fit(config(25.0), data=table, progress=False)
     assert res.params["seat.damping"] == pytest.approx(40.0, rel=0.05)
     assert res.stderr["seat.damping"] < 0.05 * 40.0
 

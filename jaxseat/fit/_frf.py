@@ -121,3 +121,13 @@ class FrfProblem(eqx.Module):
         """Rows whose solve failed at θ."""
         _, status = self.coefficients(theta)
         return jnp.sum(status != STATUS_OK)
+
+
+@eqx.filter_jit
+def predict(problem: FrfProblem, thetas: Float[Array, "B P"]) -> tuple[Complex[Array, "B N"], Array]:
+    """Coefficients and statuses of every data row for a batch of parameter vectors.
+
+    Compiled once per problem structure (shapes and static settings), so problems that differ
+    only in their values, e.g. synthetic data made at the truth and the fit of it, share it.
+    """
+    return jax.vmap(problem.coefficients)(thetas)
