@@ -4,9 +4,11 @@
   with the elastic + damper model and with the full viscoelastic model (c and a Prony scale),
   each checked by up and down sweeps at 0.01, 0.1 and 0.2 g (``sdof_damping_fit.*``);
 - (b) the seat's unpublished geometry calibrated to the paper's H-point peaks
-  (``seat_calibration.*``, and ``configs/examples/seat_frf_calibrated.toml`` from the experiment
-  script);
-- the two-stage foam identification on a synthetic cyclic record (``foam_two_stage.*``).
+  (``seat_calibration.*`` and the calibrated config ``seat_frf_calibrated.toml``; the experiment
+  script ``experiments/calibrate_seat.py`` writes the same config into ``configs/examples/``).
+
+The two-stage foam identification on a synthetic cyclic record is a separate script
+(``experiments/fit_foam_two_stage.py``): it takes seconds and reproduces no figure.
 """
 
 from __future__ import annotations
@@ -50,6 +52,22 @@ def reproduce_fits(outdir: Path, progress: bool = True) -> dict:
     """All identification experiments; returns their key numbers."""
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
+    from ._seat_calibrate_report import main as calibrate_seat
+
     summary = {"sdof_damping_fit": sdof_experiment(outdir, progress)}
-    (outdir / "summary.json").write_text(json.dumps(summary, indent=1))
+    t0 = time.perf_counter()
+    cal = calibrate_seat(outdir, progress=progress, compare_default=True)
+    summary["seat_calibration"] = {
+        "parameters": {k: {"before": v["before"], "after": v["after"]} for k, v in cal["parameters"].items()},
+        "nonlinear_after": cal["nonlinear"]["after"],
+        "wall_time_s": time.perf_counter() - t0,
+    }
+    (outdir / "summary.json").write_text(json.dumps(summary, indent=1, default=_plain))
     return summary
+
+
+def _plain(x):
+    """JSON fallback for numpy scalars and arrays."""
+    import numpy as np
+
+    return np.asarray(x).tolist()
