@@ -86,16 +86,27 @@ def _progress(total: int, enabled: bool, desc: str, unit: str):
 def sweep_chunks(spec: RunSpec, models_all, accels_all: np.ndarray, out: Path | None, progress: bool):
     """Run the configured sweep over a batched model grid in chunks; returns (flat results, s).
 
+    With ``run.devices`` > 1 every chunk is sharded over the devices along its grid axis
+    (:mod:`jaxseat.engine._shard`); the chunk size is rounded up to whole shares per device.
+
     ``models_all`` has a leading grid-point axis on every array leaf, ``accels_all`` the peak base
     acceleration (m/s²) per point. Chunks are padded to one compiled shape; with ``out`` and more
     than one chunk, finished chunks are stored next to it so an interrupted run resumes.
     Flat results: complex coefficients split into ``coeffs_re``/``coeffs_im`` with dims (point,
     direction, freq_hz, output, harmonic0), and the per-point flags.
     """
+    from .engine._shard import grid_sharding, shard_leading
+
     settings = _settings(spec)
     freqs = jnp.asarray(spec.freqs)
     n_points = len(accels_all)
+    try:
+        sharding = grid_sharding(spec.run["devices"])
+    except ValueError as e:
+        raise ConfigError(str(e)) from None
+    n_dev = 1 if sharding is None else sharding.mesh.size
     chunk = min(spec.run["chunk_size"], n_points)
+    chunk = -(-chunk // n_dev) * n_dev  # whole shares per device (the last chunk is padded)
     n_chunks = -(-n_points // chunk)
     store = ChunkStore(out, spec.toml()) if out is not None and n_chunks > 1 else None
     dims = {
@@ -131,8 +142,8 @@ def sweep_chunks(spec: RunSpec, models_all, accels_all: np.ndarray, out: Path | 
                 parts.append({k: v[valid] for k, v in store.load(i).items()})
                 bar.update((i + 1) * unit - bar.n)
                 continue
-            models = jax.tree.map(lambda x, i=idx: x[i], models_all)
-            accels = jnp.asarray(np.asarray(accels_all)[idx])
+            models = shard_leading(jax.tree.map(lambda x, i=idx: x[i], models_all), sharding)
+            accels = shard_leading(jnp.asarray(np.asarray(accels_all)[idx]), sharding)
             res = sweep_grid(models, accels, freqs, settings, spec.direction, use_hook)
             c = np.asarray(res.coeffs)
             jax.effects_barrier()

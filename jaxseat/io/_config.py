@@ -111,6 +111,7 @@ CYCLIC_KEYS = {
 RUN_KEYS = {
     "chunk_size": Key("int", 64, "grid points per compiled batch", _positive, ">= 1"),
     "progress": Key("bool", True, ""),
+    "devices": Key("devices", 1, "devices the grid is sharded over: 'all' or a count"),
 }
 
 # --- seat-occupant model (MODEL.md §5) ------------------------------------------------------------
@@ -326,6 +327,10 @@ def _validate_value(value, spec: Key, key: str):
 
     if spec.kind in ("float", "int"):
         return checked(_num(value, key, spec.kind))
+    if spec.kind == "devices":
+        if value == "all" or (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
+            return value
+        raise ConfigError(f"config key '{key}' must be 'all' or a device count >= 1, got {value!r}")
     if spec.kind == "bool":
         if not isinstance(value, bool):
             raise ConfigError(f"config key '{key}' must be true or false, got {value!r}")
