@@ -114,7 +114,16 @@ def sweep_chunks(spec: RunSpec, models_all, accels_all: np.ndarray, out: Path | 
         "coeffs_im": ("direction", "freq_hz", "output", "harmonic0"),
         **{
             k: ("direction", "freq_hz")
-            for k in ("converged", "status", "max_strain", "liftoff", "over", "windows", "steps")
+            for k in (
+                "converged",
+                "status",
+                "max_strain",
+                "liftoff",
+                "over",
+                "windows",
+                "steps",
+                "floquet_max",
+            )
         },
     }
     parts = []
@@ -144,7 +153,7 @@ def sweep_chunks(spec: RunSpec, models_all, accels_all: np.ndarray, out: Path | 
                 continue
             models = shard_leading(jax.tree.map(lambda x, i=idx: x[i], models_all), sharding)
             accels = shard_leading(jnp.asarray(np.asarray(accels_all)[idx]), sharding)
-            res = sweep_grid(models, accels, freqs, settings, spec.direction, use_hook)
+            res = sweep_grid(models, accels, freqs, settings, spec.direction, use_hook, spec.method)
             c = np.asarray(res.coeffs)
             jax.effects_barrier()
             data = {
@@ -158,6 +167,8 @@ def sweep_chunks(spec: RunSpec, models_all, accels_all: np.ndarray, out: Path | 
                 "windows": np.asarray(res.windows).astype(np.int32),
                 "steps": np.asarray(res.steps).astype(np.int64),
             }
+            if spec.method == "shooting":
+                data["floquet_max"] = np.asarray(res.floquet_max, dtype=float)
             if store is not None:
                 store.save(i, {k: v[valid] for k, v in data.items()}, dims)
             parts.append({k: v[valid] for k, v in data.items()})
@@ -175,7 +186,12 @@ def sweep_chunks(spec: RunSpec, models_all, accels_all: np.ndarray, out: Path | 
 
 def flag_variables(flat: dict, grid: dict, dims: tuple[str, ...], strain_max: float) -> dict:
     """The per-point status variables of a frequency response (shared by all models)."""
-    return {
+    out = {}
+    if "floquet_max" in flat:  # shooting: stability of each orbit
+        fm = unflatten(flat["floquet_max"], grid)
+        out["floquet_max"] = variable(dims, fm, "1", "largest Floquet multiplier modulus of the orbit")
+        out["stable"] = variable(dims, fm <= 1.0 + 1e-9, "1", "no Floquet multiplier outside the unit circle")
+    return out | {
         "converged": variable(dims, unflatten(flat["converged"], grid), "1", "two windows agreed within tol"),
         "status": variable(
             dims,

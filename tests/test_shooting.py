@@ -41,3 +41,28 @@ def test_floquet_multipliers_of_a_nearly_linear_block():
     np.testing.assert_allclose(mods[:2], expected, rtol=1e-6)
     np.testing.assert_allclose(mods[2:], 1.0, rtol=1e-12)
     assert bool(orbit.stable) and bool(orbit.converged)
+
+
+def test_run_with_shooting_matches_transient_and_reports_stability():
+    """`[sweep] method = "shooting"` through run(): same amplitudes as the transient method
+    (elastic block, up sweep), plus `stable` and `floquet_max` per point; the seat refuses it."""
+    import pytest
+
+    from jaxseat.io._config import ConfigError
+
+    base = {
+        "model": "foam_block",
+        "foam_block": {"mass": 2.5, "damping": 12.0},
+        "excitation": {"accel_g": 0.05},
+        "sweep": {"freq_hz": [2.5, 3.5, 4.5], "direction": "up", "harmonics": 2},
+        "steady_state": {"rtol": 1e-10, "atol": 1e-12, "tol": 1e-9, "max_windows": 30},
+        "run": {"progress": False},
+    }
+    tr = jaxseat.run(base)
+    sh = jaxseat.run({**base, "sweep": {**base["sweep"], "method": "shooting"}})
+    a, b = sh["amplitude"].values, tr["amplitude"].values
+    assert np.max(np.abs(a - b)) / np.max(b) < 1e-6
+    assert bool(sh["stable"].all()) and float(sh["floquet_max"].max()) < 1.0 + 1e-9
+    assert "floquet_max" not in tr
+    with pytest.raises(ConfigError, match="sweep.method"):
+        jaxseat.load_config({"model": "seat_occupant", "sweep": {"freq_hz": [5.0], "method": "shooting"}})

@@ -20,7 +20,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, Bool, Complex, Float, Int
 
 from ._model import Harmonic, SteadyStateModel
-from ._steady_state import STATUS_OK, SteadyStateSettings, harmonic_coefficients, integrate
+from ._steady_state import STATUS_OK, SteadyState, SteadyStateSettings, harmonic_coefficients, integrate
 
 
 class PeriodicOrbit(eqx.Module):
@@ -40,6 +40,9 @@ class PeriodicOrbit(eqx.Module):
 
     coeffs: Complex[Array, "n_out H1"]
     y0: Float[Array, " n"]
+    max_strain: Float[Array, ""]
+    liftoff_fraction: Float[Array, ""]
+    out_of_range_fraction: Float[Array, ""]
     residual: Float[Array, ""]
     iterations: Int[Array, ""]
     converged: Bool[Array, ""]
@@ -104,12 +107,24 @@ def shooting(
     ys, y_end, status, _ = integrate(model, drive, y_orbit, period, settings, aux, ts)
     outs = jax.vmap(lambda t, yy: model.outputs(t, yy, drive, aux))(ts, ys)
     coeffs = harmonic_coefficients(outs, n, settings.harmonics)
+    strains = jax.vmap(lambda yy: model.strains(yy, aux))(ys)
+    dt = y_eq.dtype
+    if strains.shape[1]:
+        contact_eq = model.strains(y_eq, aux) > 0
+        peak = jnp.max(strains)
+        lift = jnp.mean(jnp.any((strains <= 0) & contact_eq[None, :], axis=1).astype(dt))
+        over = jnp.mean(jnp.any(strains > model.strain_max(), axis=1).astype(dt))
+    else:
+        peak, lift, over = (jnp.asarray(jnp.nan, dt),) * 3
     residual = jnp.linalg.norm(y_end - y_orbit)
     ok = status == STATUS_OK
     fmax = jnp.max(jnp.abs(mult))
     return PeriodicOrbit(
         coeffs=jnp.where(ok, coeffs, jnp.nan),
         y0=y_orbit,
+        max_strain=peak,
+        liftoff_fraction=lift,
+        out_of_range_fraction=over,
         residual=residual,
         iterations=c["i"],
         converged=ok & (residual <= 10 * tol * (1.0 + jnp.linalg.norm(y_orbit))),
@@ -117,4 +132,27 @@ def shooting(
         floquet_max=fmax,
         stable=fmax <= 1.0 + 1e-9,
         status=status,
+    )
+
+
+def shooting_steady_state(
+    model: SteadyStateModel, drive: Harmonic, y0, settings: SteadyStateSettings, aux, continuing=False
+) -> SteadyState:
+    """:func:`shooting` in the engine's :class:`SteadyState` layout (``windows`` = Newton
+    iterations, ``steps`` = 0: not counted). A continuation step warms up for one period only."""
+    del continuing  # the warm-up below is already short
+    orbit = shooting(model, drive, y0, settings, aux, warmup_cycles=2)
+    ok = (orbit.status == STATUS_OK) & jnp.all(jnp.isfinite(orbit.y0))
+    nan = jnp.asarray(jnp.nan, orbit.y0.dtype)
+    return SteadyState(
+        coeffs=jnp.where(ok, orbit.coeffs, jnp.nan),
+        converged=orbit.converged & ok,
+        status=jnp.where(ok, orbit.status, jnp.maximum(orbit.status, 3)),
+        y_end=jnp.where(ok, orbit.y0, jnp.nan),
+        windows=orbit.iterations,
+        steps=jnp.asarray(0),
+        max_strain=jnp.where(ok, orbit.max_strain, nan),
+        liftoff_fraction=jnp.where(ok, orbit.liftoff_fraction, nan),
+        out_of_range_fraction=jnp.where(ok, orbit.out_of_range_fraction, nan),
+        floquet_max=jnp.where(ok, orbit.floquet_max, nan),
     )

@@ -132,6 +132,8 @@ class SteadyState(eqx.Module):
         liftoff_fraction: fraction of the last window during which a foam element that is in
             contact at equilibrium is out of contact (ε ≤ 0).
         out_of_range_fraction: fraction of the last window with some strain beyond ε_max.
+        floquet_max: largest Floquet multiplier modulus of the orbit (shooting only; NaN for
+            the transient method, which finds only stable orbits).
     """
 
     coeffs: Complex[Array, "n_out H1"]
@@ -143,6 +145,7 @@ class SteadyState(eqx.Module):
     max_strain: Float[Array, ""]
     liftoff_fraction: Float[Array, ""]
     out_of_range_fraction: Float[Array, ""]
+    floquet_max: Float[Array, ""] = eqx.field(default_factory=lambda: jnp.asarray(jnp.nan))
 
 
 def _rhs(t, y, args):

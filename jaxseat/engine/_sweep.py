@@ -19,6 +19,18 @@ from ._model import Harmonic, SteadyStateModel
 from ._steady_state import STATUS_OK, SteadyState, SteadyStateSettings, steady_state
 
 DIRECTIONS = ("independent", "up", "down", "both")
+METHODS = ("transient", "shooting")
+
+
+def _solver(method: str):
+    if method == "transient":
+        return steady_state
+    if method == "shooting":
+        from ._shooting import shooting_steady_state
+
+        return shooting_steady_state
+    raise ValueError(f"sweep.method = {method!r}; choose one of {METHODS}")
+
 
 # Host-side progress hook for continuation sweeps: called as hook(i) when frequency step i of a
 # compiled sweep begins (only in programs compiled with ``progress=True``).
@@ -43,14 +55,15 @@ def direction_labels(direction: str) -> tuple[str, ...]:
     return ("up", "down") if direction == "both" else (direction,)
 
 
-def _continuation(model, accel, freqs, settings, aux, progress=False) -> SteadyState:
+def _continuation(model, accel, freqs, settings, aux, progress=False, method="transient") -> SteadyState:
+    solve = _solver(method)
     y_eq = model.initial_state(aux)
 
     def step(y, xs):
         f, i = xs
         if progress:  # i is not batched, so the host sees one call per frequency step
             jax.debug.callback(_report, i)
-        ss = steady_state(model, Harmonic(f, accel), y, settings, aux, continuing=i > 0)
+        ss = solve(model, Harmonic(f, accel), y, settings, aux, continuing=i > 0)
         # A failed point restarts the next one from equilibrium instead of propagating NaN.
         y_next = jnp.where(ss.status == STATUS_OK, ss.y_end, y_eq)
         return y_next, ss
@@ -66,10 +79,14 @@ def sweep(
     settings: SteadyStateSettings | None = None,
     direction: str = "independent",
     progress: bool = False,
+    method: str = "transient",
 ) -> SteadyState:
     """Steady states of one model at peak base acceleration ``accel`` (m/s²) over ``freqs`` (Hz).
 
     ``progress=True`` reports each continuation step to the hook of :func:`set_progress_hook`.
+    ``method``: "transient" (integrate through the transient, :func:`steady_state`) or
+    "shooting" (Newton on the period map with Floquet multipliers; models without a constraint
+    manifold only, see :mod:`jaxseat.engine._shooting`).
 
     Returns a :class:`SteadyState` whose leaves have leading dims (direction, freq), with the
     frequency axis always in the order of ``freqs`` (down sweeps are flipped back).
@@ -79,11 +96,12 @@ def sweep(
     aux = model.prepare()
     if direction == "independent":
         y_eq = model.initial_state(aux)
-        out = jax.vmap(lambda f: steady_state(model, Harmonic(f, accel), y_eq, settings, aux))(freqs)
+        solve = _solver(method)
+        out = jax.vmap(lambda f: solve(model, Harmonic(f, accel), y_eq, settings, aux))(freqs)
         return jax.tree.map(lambda x: x[None], out)
     orders = {"up": freqs, "down": freqs[::-1]}
     stacked = jnp.stack([orders[d] for d in labels])
-    out = jax.vmap(lambda fs: _continuation(model, accel, fs, settings, aux, progress))(stacked)
+    out = jax.vmap(lambda fs: _continuation(model, accel, fs, settings, aux, progress, method))(stacked)
     flip = [d == "down" for d in labels]
 
     def reorder(x):
@@ -100,6 +118,7 @@ def sweep_grid(
     settings: SteadyStateSettings,
     direction: str,
     progress: bool = False,
+    method: str = "transient",
 ) -> SteadyState:
     """:func:`sweep` vmapped over a batch of models (leading axis of every array leaf) and levels.
 
@@ -107,4 +126,4 @@ def sweep_grid(
     constructor, e.g. ``jax.vmap(lambda m: FoamBlock(m, 10.0))(masses)``. Leaves of the result
     have leading dims (batch, direction, freq).
     """
-    return jax.vmap(lambda m, a: sweep(m, a, freqs, settings, direction, progress))(models, accels)
+    return jax.vmap(lambda m, a: sweep(m, a, freqs, settings, direction, progress, method))(models, accels)

@@ -69,6 +69,9 @@ SWEEP_KEYS = {
     "freq_hz": Key("freqs", None, "Hz"),
     "direction": Key("str", "independent", "", lambda d: d in DIRECTIONS, f"one of {DIRECTIONS}"),
     "harmonics": Key("int", 3, "", lambda h: h >= 1, ">= 1"),
+    "method": Key(
+        "str", "transient", "", lambda m: m in ("transient", "shooting"), "'transient' or 'shooting'"
+    ),
 }
 
 STEADY_KEYS = {
@@ -286,6 +289,7 @@ class RunSpec:
     extra: dict[str, Any] = field(default_factory=dict)  # non-grid model settings (seat profiles, ...)
     transient: dict[str, Any] = field(default_factory=dict)
     fit: dict[str, Any] = field(default_factory=dict)  # the [fit] table, empty when absent
+    method: str = "transient"  # sweep.method
 
     def toml(self) -> str:
         """The resolved configuration (defaults filled in) as TOML text."""
@@ -560,6 +564,12 @@ def load_config(config: str | Path | dict) -> RunSpec:
     sweep_tab = cfg.get("sweep", {})
     _check_keys(sweep_tab, SWEEP_KEYS, "sweep")
     sweep = _section({"sweep": {k: v for k, v in sweep_tab.items() if k != "freq_hz"}}, "sweep", SWEEP_KEYS)
+    if sweep["method"] == "shooting" and model == "seat_occupant":
+        raise ConfigError(
+            "config key 'sweep.method' = 'shooting' is not available for model = 'seat_occupant' yet: its "
+            "floor-pan constraint makes the period map singular (bordered Newton not implemented); use "
+            "'transient'"
+        )
     fit = fit_section(cfg) if "fit" in cfg else {}
     if fit and analysis != "frequency_response":
         raise ConfigError(
@@ -634,4 +644,5 @@ def load_config(config: str | Path | dict) -> RunSpec:
         extra=extra,
         transient=transient,
         fit=fit,
+        method=sweep["method"],
     )
