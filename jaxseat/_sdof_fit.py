@@ -19,11 +19,13 @@ from __future__ import annotations
 
 import time
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
 from ._fit_api import build_problem
+from ._foam import TABLE1_A
 from .fit._optimize import OptimizerSettings, minimize
 from .io._config import load_config
 
@@ -68,8 +70,6 @@ def variant_config(variant: str, damping: float = 10.0, a_scale: float = 1.0) ->
         "run": {"progress": False},
     }
     if a_scale != 1.0:
-        from ._foam import TABLE1_A
-
         cfg["foam"] = {"a": [a * a_scale for a in TABLE1_A]}
     return cfg
 
@@ -102,8 +102,6 @@ def fit_variant(variant: str, starts: int = 3, lbfgs_steps: int = 10, progress=N
     settings = OptimizerSettings(starts=starts, seed=1, adam_steps=0, lbfgs_steps=lbfgs_steps)
     opt = minimize(residuals, params, settings, progress)
     wall = time.perf_counter() - t0
-    import jax
-
     found = np.asarray(jax.jit(peaks)(jnp.asarray(opt.theta)))
     return {
         "variant": variant,

@@ -59,7 +59,7 @@ from jaxtyping import Array, ArrayLike, Float
 from ._foam import tangent_modulus
 from ._seat_api import seat_model
 from .engine._model import G
-from .fit._address import Address, addresses
+from .fit._address import Address, addresses, apply
 from .fit._transforms import Bounded, latin_hypercube, physical, unconstrained
 from .io._config import load_config
 from .models._seat_occupant import N_Q, Equilibrium, SeatOccupant, initial_posture, reduced_eigen
@@ -103,7 +103,7 @@ PAPER_TARGETS = (
 @dataclasses.dataclass(frozen=True)
 class GeometryParameter:
     """A calibratable leaf: its config address and default bounds (set on a SeatOccupant and in
-    the config through :mod:`jaxseat.fit._address`, plus the element stations here).
+    the config through :mod:`jaxseat.fit._address`).
 
     Attributes:
         name: config address (``seat.foam_thickness_bottom``, ...).
@@ -213,32 +213,14 @@ DEFAULT_NAMES = (
 )
 
 
-def _station_addresses() -> dict[str, Address]:
-    """``seat.stations_<side>_<first|last>`` (m), in the form of :mod:`jaxseat.fit._address`."""
-    out = {}
-    for side in ("bottom", "back"):
-        for j, end in enumerate(("first", "last")):
-            field = f"stations_{side}"
-
-            def set_model(m, v, field=field, j=j):
-                return eqx.tree_at(lambda mm: getattr(mm.seat, field), m, getattr(m.seat, field).at[j].set(v))
-
-            def get_model(m, field=field, j=j):
-                return float(getattr(m.seat, field)[j])
-
-            def set_config(cfg, v, side=side, j=j):
-                cfg["seat"]["stations"][side][j] = float(v)
-
-            name = f"seat.stations_{side}_{end}"
-            out[name] = Address(name, "m", set_model, get_model, set_config)
-    return out
+_ADDRESSES = addresses("seat_occupant", 0, 0)  # built once: every lookup used to rebuild it
 
 
 def _address(name: str) -> Address:
     """The :class:`jaxseat.fit._address.Address` of a calibration parameter."""
     if name not in PARAMETERS:
         raise ValueError(f"unknown calibration parameter {name!r}; choose from {sorted(PARAMETERS)}")
-    return {**addresses("seat_occupant", 0, 0), **_station_addresses()}[name]
+    return _ADDRESSES[name]
 
 
 def parameter_values(model: SeatOccupant, names: Sequence[str]) -> Float[Array, " P"]:
@@ -250,10 +232,7 @@ def apply_parameters(
     model: SeatOccupant, names: Sequence[str], theta: Float[ArrayLike, " P"]
 ) -> SeatOccupant:
     """The model with the named leaves replaced by θ (physical units); traceable (``eqx.tree_at``)."""
-    theta = jnp.asarray(theta, dtype=float)
-    for i, n in enumerate(names):
-        model = _address(n).set_model(model, theta[i])
-    return model
+    return apply(model, tuple(_address(n) for n in names), jnp.asarray(theta, dtype=float))
 
 
 def apply_to_config(raw: dict, names: Sequence[str], theta) -> dict:

@@ -20,7 +20,14 @@ import jax.numpy as jnp
 from jaxtyping import Array, Bool, Complex, Float, Int
 
 from ._model import Harmonic, SteadyStateModel
-from ._steady_state import STATUS_OK, SteadyState, SteadyStateSettings, harmonic_coefficients, integrate
+from ._steady_state import (
+    STATUS_NONFINITE,
+    STATUS_OK,
+    SteadyState,
+    SteadyStateSettings,
+    harmonic_coefficients,
+    integrate,
+)
 
 
 class PeriodicOrbit(eqx.Module):
@@ -77,17 +84,15 @@ def shooting(
     _, y, status0, _ = integrate(model, drive, y, warmup_cycles * period, settings, aux)
 
     def flow(v):
+        """Φ_T(v), with (Φ_T(v), status) as jacfwd's aux: one solve gives both."""
         _, v_end, status, _ = integrate(model, drive, v, period, settings, aux)
-        return v_end, status
-
-    def flow_only(v):
-        return flow(v)[0]
+        return v_end, (v_end, status)
 
     def cond(c):
         return (c["i"] < max_iterations) & ~c["done"] & (c["status"] == STATUS_OK)
 
     def body(c):
-        mono, (v_end, status) = jax.jacfwd(lambda v: (flow_only(v), flow(v)), has_aux=True)(c["y"])
+        mono, (v_end, status) = jax.jacfwd(flow, has_aux=True)(c["y"])
         r = v_end - c["y"]
         # Least-squares Newton step: a neutral direction (multiplier 1: inert states such as the
         # Prony states of the elastic variant, or a constraint direction) has no residual and
@@ -100,7 +105,7 @@ def shooting(
     init = dict(i=jnp.asarray(0), y=y, done=jnp.asarray(False), status=status0, res=jnp.asarray(jnp.inf))
     c = jax.lax.while_loop(cond, body, init)
     y_orbit = c["y"]
-    mono = jax.jacfwd(flow_only)(y_orbit)
+    mono, _ = jax.jacfwd(flow, has_aux=True)(y_orbit)
     mult = jnp.linalg.eigvals(mono)
     n = settings.samples_per_cycle
     ts = jnp.arange(n) * (period / n)
@@ -147,7 +152,7 @@ def shooting_steady_state(
     return SteadyState(
         coeffs=jnp.where(ok, orbit.coeffs, jnp.nan),
         converged=orbit.converged & ok,
-        status=jnp.where(ok, orbit.status, jnp.maximum(orbit.status, 3)),
+        status=jnp.where(ok, orbit.status, jnp.maximum(orbit.status, STATUS_NONFINITE)),
         y_end=jnp.where(ok, orbit.y0, jnp.nan),
         windows=orbit.iterations,
         steps=jnp.asarray(0),

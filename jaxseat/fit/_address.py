@@ -11,9 +11,10 @@ parameters can be written back in config form.
   prefix ``foam_block.``.
 - Seat-occupant: ``seat.damping``, ``seat.slip_velocity``, ``seat.<group>_<sub>`` for the grouped
   seat keys (``foam_thickness``, ``area``, ``mu``, ``angles`` in degrees, ``floor``,
-  ``baumgarte``), ``seat.profile_depth_bottom``/``_back`` (the constant term h₀ of the profile, m)
-  and ``occupant.<group>_<segment>`` (``mass``, ``inertia``, ``length``, ``com_fraction``). The
-  bare name is accepted where it is unique (``damping``).
+  ``baumgarte``), ``seat.profile_depth_bottom``/``_back`` (the constant term h₀ of the profile, m),
+  ``seat.stations_<bottom|back>_<first|last>`` (the element station ends, m) and
+  ``occupant.<group>_<segment>`` (``mass``, ``inertia``, ``length``, ``com_fraction``). The bare
+  name is accepted where it is unique (``damping``).
 """
 
 from __future__ import annotations
@@ -170,6 +171,14 @@ def _seat_addresses() -> dict[str, Address]:
 
         sm, gm = _element(lambda m, side=side: getattr(m.seat, f"profile_{side}"), 0)
         out[f"seat.profile_depth_{side}"] = Address(f"seat.profile_depth_{side}", "m", sm, gm, set_config)
+        for j, end in enumerate(("first", "last")):
+
+            def set_config(cfg, v, side=side, j=j):
+                cfg["seat"]["stations"][side][j] = float(v)
+
+            sm, gm = _element(lambda m, side=side: getattr(m.seat, f"stations_{side}"), j)
+            name = f"seat.stations_{side}_{end}"
+            out[name] = Address(name, "m", sm, gm, set_config)
     units = {"mass": "kg", "inertia": "kg m^2", "length": "m", "com_fraction": "1"}
     for group, unit in units.items():
         for i, segment in enumerate(SEGMENTS):

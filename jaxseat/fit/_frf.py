@@ -117,11 +117,6 @@ class FrfProblem(eqx.Module):
         failed = jnp.concatenate([bad, bad[self.phase_row]]) | ~jnp.isfinite(r)
         return jnp.where(failed, jax.lax.stop_gradient(self.penalty), r)
 
-    def n_failed(self, theta) -> Array:
-        """Rows whose solve failed at θ."""
-        _, status = self.coefficients(theta)
-        return jnp.sum(status != STATUS_OK)
-
 
 @eqx.filter_jit
 def predict(problem: FrfProblem, thetas: Float[Array, "B P"]) -> tuple[Complex[Array, "B N"], Array]:

@@ -13,7 +13,7 @@ that flag parameters the data cannot identify.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import jax
 import jax.numpy as jnp
@@ -85,7 +85,6 @@ class Optimum:
     residuals: np.ndarray
     jacobian: np.ndarray
     iterations: tuple[int, int]
-    stages: list[str] = field(default_factory=list)
 
 
 def _strong(tree):
@@ -141,7 +140,6 @@ def minimize(
     u = np.asarray(unconstrained(params, jnp.asarray(theta0)))
     loss, grad, r, jac = evaluate(u)
     histories = [loss]
-    stages = ["start"]
 
     # --- Adam ---------------------------------------------------------------------------------
     adam = optax.adam(settings.learning_rate)
@@ -156,7 +154,6 @@ def minimize(
         better = loss < best_loss
         best_u[better], best_loss[better] = u[better], loss[better]
         histories.append(loss)
-        stages.append("adam")
         adam_done += 1
         if progress is not None:
             progress("adam", i + 1, settings.adam_steps, float(np.min(best_loss)))
@@ -194,7 +191,6 @@ def minimize(
             prev = loss
             u, loss, grad, r, jac = new
             histories.append(loss)
-            stages.append("lbfgs")
             lb_done += 1
             if progress is not None:
                 progress("lbfgs", i + 1, settings.lbfgs_steps, float(np.min(loss)))
@@ -240,7 +236,6 @@ def minimize(
         residuals=res,
         jacobian=jac_t,
         iterations=(adam_done, lb_done),
-        stages=stages,
     )
 
 
