@@ -45,7 +45,7 @@ def test_floquet_multipliers_of_a_nearly_linear_block():
 
 def test_run_with_shooting_matches_transient_and_reports_stability():
     """`[sweep] method = "shooting"` through run(): same amplitudes as the transient method
-    (elastic block, up sweep), plus `stable` and `floquet_max` per point; the seat refuses it."""
+    (elastic block, up sweep), plus `stable` and `floquet_max` per point; unknown methods fail."""
     import pytest
 
     from jaxseat.io._config import ConfigError
@@ -64,5 +64,62 @@ def test_run_with_shooting_matches_transient_and_reports_stability():
     assert np.max(np.abs(a - b)) / np.max(b) < 1e-6
     assert bool(sh["stable"].all()) and float(sh["floquet_max"].max()) < 1.0 + 1e-9
     assert "floquet_max" not in tr
+    spec = jaxseat.load_config({"model": "seat_occupant", "sweep": {"freq_hz": [5.0], "method": "shooting"}})
+    assert spec.method == "shooting"
     with pytest.raises(ConfigError, match="sweep.method"):
-        jaxseat.load_config({"model": "seat_occupant", "sweep": {"freq_hz": [5.0], "method": "shooting"}})
+        jaxseat.load_config({"model": "foam_block", "sweep": {"freq_hz": [5.0], "method": "newton"}})
+
+
+def _block_amplitude(c, settings):
+    model = jaxseat.FoamBlock(2.5, c, viscoelastic=True)
+    drive = jaxseat.Harmonic(jnp.asarray(3.2), jnp.asarray(0.1 * 9.81))
+    return jnp.abs(shooting(model, drive, settings=settings).coeffs[0, 1])
+
+
+def test_implicit_derivative_matches_finite_differences_in_both_modes():
+    """d|X_1|/dc of the viscoelastic block (0.1 g, 3.2 Hz) by the implicit function theorem:
+    forward mode matches central differences (h = 1e-3 N s/m) within 1e-5 (measured 1.1e-7),
+    and reverse mode (``adjoint = "recursive"``) equals forward mode within 1e-9 (measured 4e-12).
+    Reverse mode through ``lax.while_loop`` would raise, so it passing shows the Newton iterations
+    are not differentiated."""
+    fwd = jaxseat.SteadyStateSettings(**TIGHT)
+    rev = jaxseat.SteadyStateSettings(**TIGHT, adjoint="recursive")
+    c0, h = 12.0, 1e-3
+    value = jax.jit(lambda c: _block_amplitude(c, fwd))
+    _, tangent = jax.jit(lambda c: jax.jvp(lambda x: _block_amplitude(x, fwd), (c,), (1.0,)))(c0)
+    fd = (value(c0 + h) - value(c0 - h)) / (2 * h)
+    assert abs(float(fd - tangent)) < 1e-5 * abs(float(tangent))
+    grad = jax.jit(jax.grad(lambda c: _block_amplitude(c, rev)))(c0)
+    assert abs(float(grad - tangent)) < 1e-9 * abs(float(tangent))
+
+
+def test_seat_shooting_matches_long_transient_and_baumgarte_multipliers():
+    """Seat (Prony terms on, settled equilibrium) at 0.02 g, 4 Hz, with Baumgarte a = 20, b = 12 1/s.
+
+    - The constraint directions are not neutral: e^{(−a ± √(a² − b²))T} = e^{−1}, e^{−9} are
+      Floquet multipliers (measured to 1e-14 and 1e-10 relative; asserted 1e-6).
+    - Harmonics 1–3 of all 12 outputs agree with a 12-τ transient (τ ≈ 9.5 s) within 1e-6 of each
+      output's harmonic-1 amplitude (measured ≤ 1.1e-9), with 3.4 k solver steps against 128 k.
+    """
+    from jaxseat import SeatOccupant
+
+    rep = jaxseat.seat_equilibrium(SeatOccupant())
+    a, b, f = 20.0, 12.0, 4.0
+    model = SeatOccupant(q_guess=rep.q, baumgarte_a=a, baumgarte_b=b)
+    drive = jaxseat.Harmonic(jnp.asarray(f), jnp.asarray(0.02 * 9.81))
+    st = jaxseat.SteadyStateSettings(harmonics=3, rtol=1e-10, atol=1e-12)
+    orbit = jax.jit(lambda: shooting(model, drive, settings=st))()
+    assert bool(orbit.converged) and bool(orbit.stable)
+    mult = np.asarray(orbit.multipliers)
+    root = np.sqrt(a * a - b * b)
+    for lam in (-a + root, -a - root):
+        expected = np.exp(lam / f)
+        assert np.min(np.abs(mult - expected)) < 1e-6 * expected
+    ref_st = jaxseat.SteadyStateSettings(
+        harmonics=3, rtol=1e-10, atol=1e-12, tol=1e-9, transient_time_constants=12.0, max_windows=40
+    )
+    ref = jax.jit(lambda: jaxseat.steady_state(model, drive, settings=ref_st))()
+    assert bool(ref.converged)
+    sh, tr = np.abs(np.asarray(orbit.coeffs[:, 1:])), np.abs(np.asarray(ref.coeffs[:, 1:]))
+    assert np.max(np.abs(sh - tr) / tr[:, :1]) < 1e-6
+    assert int(orbit.steps) * 10 < int(ref.steps)

@@ -85,8 +85,7 @@ def sweep(
 
     ``progress=True`` reports each continuation step to the hook of :func:`set_progress_hook`.
     ``method``: "transient" (integrate through the transient, :func:`steady_state`) or
-    "shooting" (Newton on the period map with Floquet multipliers; models without a constraint
-    manifold only, see :mod:`jaxseat.engine._shooting`).
+    "shooting" (Newton on the period map with Floquet multipliers, :mod:`jaxseat.engine._shooting`).
 
     Returns a :class:`SteadyState` whose leaves have leading dims (direction, freq), with the
     frequency axis always in the order of ``freqs`` (down sweeps are flipped back).

@@ -564,12 +564,6 @@ def load_config(config: str | Path | dict) -> RunSpec:
     sweep_tab = cfg.get("sweep", {})
     _check_keys(sweep_tab, SWEEP_KEYS, "sweep")
     sweep = _section({"sweep": {k: v for k, v in sweep_tab.items() if k != "freq_hz"}}, "sweep", SWEEP_KEYS)
-    if sweep["method"] == "shooting" and model == "seat_occupant":
-        raise ConfigError(
-            "config key 'sweep.method' = 'shooting' is not available for model = 'seat_occupant' yet: its "
-            "floor-pan constraint makes the period map singular (bordered Newton not implemented); use "
-            "'transient'"
-        )
     fit = fit_section(cfg) if "fit" in cfg else {}
     if fit and analysis != "frequency_response":
         raise ConfigError(
