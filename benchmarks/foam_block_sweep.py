@@ -62,7 +62,7 @@ DIRECTIONS = ("up", "down")  # jaxseat's order for direction="both"
 # The same integrator family on both sides: Dormand–Prince 5(4) / Tsit5 5(4) and 8(5,3).
 SCIPY_METHOD = {"tsit5": "RK45", "dopri5": "RK45", "dopri8": "DOP853"}
 STAGES = {"RK45": 6, "DOP853": 12}
-TARGET_RATIO = 30.0  # jaxseat / scipy throughput after compile, from the issue
+TARGET_RATIO = 100.0  # jaxseat / scipy throughput after compile (issue 5)
 ACCURACY_LIMIT = 1e-3  # smoke-test failure threshold on the harmonic-1 amplitude difference
 
 
@@ -252,6 +252,12 @@ def main(argv=None) -> int:
         default=None,
         help="fraction of the grid points solved by scipy (default 0.2; 0.25 with --quick; 0 skips scipy)",
     )
+    p.add_argument(
+        "--method",
+        default="transient",
+        choices=("transient", "shooting"),
+        help="jaxseat's steady-state method (scipy keeps the transient plan)",
+    )
     p.add_argument("--repeats", type=int, default=None, help="timed jaxseat runs after the first (default 3)")
     p.add_argument("--json", metavar="PATH", help="also write the numbers to PATH as JSON")
     args = p.parse_args(argv)
@@ -284,12 +290,12 @@ def main(argv=None) -> int:
         f"frequencies: {n_freq} ({freqs_np[0]}..{freqs_np[-1]} Hz), directions up+down "
         f"-> {n_points} steady states{' [--quick]' if quick else ''}"
     )
-    print(f"settings: SteadyStateSettings({settings_table(st)})")
+    print(f"settings: SteadyStateSettings({settings_table(st)}); jaxseat method {args.method!r}")
 
     # ---- jaxseat --------------------------------------------------------------------------------
     def run_jax():
         t0, c0 = time.perf_counter(), time.process_time()
-        out = jaxseat.sweep_grid(models, accels, freqs, st, "both")
+        out = jaxseat.sweep_grid(models, accels, freqs, st, "both", method=args.method)
         jax.block_until_ready(out)
         return out, time.perf_counter() - t0, time.process_time() - c0
 

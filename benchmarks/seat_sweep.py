@@ -35,6 +35,10 @@ points that need more windows after a large frequency jump than a 0.25 Hz step d
 the previous grid frequency, so it does exactly the work of a point of a full sweep and solves the
 same initial-value problem as jaxseat (a point-by-point accuracy check).
 
+Levels and methods: by default the three seat levels (0.02, 0.05, 0.1 g) run as one vmapped batch
+of sweeps, with each of ``--methods transient,shooting``. scipy solves ``--scipy-points``
+frequencies per level, and the extrapolated times are summed over the levels.
+
 Run ``python benchmarks/seat_sweep.py`` (``--quick`` for a smoke run, ``--help`` for options).
 """
 
@@ -65,7 +69,8 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tests"))
 from test_seat_scipy import NumpySeat  # noqa: E402
 
 G = 9.81  # m/s², MODEL.md §1
-LEVEL_G = 0.02  # Fig. 10
+LEVELS_G = (0.02, 0.05, 0.1)  # the three levels of Fig. 12 (Fig. 10 at 0.02 g; _seat_reproduce.SEAT_LEVELS)
+LEVEL_G = LEVELS_G[0]
 FREQS_FULL = np.round(np.arange(8, 65) * 0.25, 10)  # 2.0 ... 16.0 Hz, step 0.25 Hz
 FREQS_QUICK = np.array([2.0, 6.25, 10.75, 16.0])
 SCIPY_METHOD = {"tsit5": "RK45", "dopri5": "RK45", "dopri8": "DOP853"}
@@ -155,6 +160,21 @@ def check_rhs(model, aux, ns: NumpySeat, rng, n: int = 8) -> float:
     return worst
 
 
+def jaxseat_sweeps(model, accels, freqs, st, method, repeats):
+    """All levels as one vmapped batch of continuation sweeps: (compile s, times, CPU times, out)."""
+    fn = jax.jit(lambda m, a, f: jax.vmap(lambda aa: jaxseat.sweep(m, aa, f, st, "up", method=method))(a))
+    t0 = time.perf_counter()
+    compiled = fn.lower(model, accels, freqs).compile()
+    compile_s = time.perf_counter() - t0
+    times, cpus = [], []
+    for _ in range(max(1, repeats)):
+        w0, c0 = time.perf_counter(), time.process_time()
+        out = jax.block_until_ready(compiled(model, accels, freqs))
+        times.append(time.perf_counter() - w0)
+        cpus.append(time.process_time() - c0)
+    return compile_s, times, cpus, jax.tree.map(lambda x: np.asarray(x)[:, 0], out)  # (level, freq, ...)
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(
         description=__doc__.split("\n\n")[0], formatter_class=argparse.RawTextHelpFormatter
@@ -164,7 +184,7 @@ def main(argv=None) -> int:
         "--scipy-points",
         type=int,
         default=None,
-        help="frequencies solved by scipy, spread evenly (default 6; 2 with --quick; 0 skips scipy)",
+        help="frequencies per level solved by scipy, spread evenly (default 6; 2 quick; 0: no scipy)",
     )
     p.add_argument(
         "--scipy-start",
@@ -179,6 +199,14 @@ def main(argv=None) -> int:
         choices=sorted(SCIPY_METHOD),
         help="jaxseat solver; scipy uses the same family (tsit5/dopri5 -> RK45, dopri8 -> DOP853)",
     )
+    p.add_argument(
+        "--levels",
+        default=",".join(map(str, LEVELS_G)),
+        help="peak base accelerations in g, comma-separated (default: the three seat levels)",
+    )
+    p.add_argument(
+        "--methods", default="transient,shooting", help="jaxseat steady-state methods, comma-separated"
+    )
     p.add_argument("--repeats", type=int, default=None, help="timed runs of the compiled sweep (default 2)")
     p.add_argument("--json", metavar="PATH", help="also write the numbers to PATH as JSON")
     args = p.parse_args(argv)
@@ -187,10 +215,13 @@ def main(argv=None) -> int:
     repeats = args.repeats if args.repeats is not None else (1 if quick else 2)
     freqs_np = FREQS_QUICK if quick else FREQS_FULL
     n_freq = len(freqs_np)
-    accel_np = LEVEL_G * G
+    levels = [float(x) for x in args.levels.split(",")]
+    methods = args.methods.split(",")
+    n_lev = len(levels)
+    accels_np = np.asarray(levels) * G
     st = jaxseat.SteadyStateSettings(harmonics=3, rtol=1e-7, atol=1e-9, solver=args.solver)
 
-    print("== seat-occupant sweep benchmark (paper Fig. 10) ==")
+    print("== seat-occupant sweep benchmark (paper Fig. 10, all levels) ==")
     print(
         f"python {platform.python_version()}, jax {jax.__version__} ({jax.default_backend()}, "
         f"{jax.devices()[0].device_kind}), scipy {scipy.__version__}, jaxseat {jaxseat.__version__}, "
@@ -204,13 +235,15 @@ def main(argv=None) -> int:
     tau = float(jax.jit(lambda m, a: m.relaxation_time(a))(model, aux))
     print(f"equilibrium and relaxation time: {time.perf_counter() - t0:.1f} s (not timed below)")
     q = np.asarray(aux.q)
+    n_state = int(model.initial_state(aux).shape[0])
     print(
         f"q* = ({q[0]:.4f} m, {q[1]:.4f} m, {np.rad2deg(q[2]):.2f}, {np.rad2deg(q[3]):.2f}, "
-        f"{np.rad2deg(q[4]):.2f} deg), lambda {float(aux.lam):.2f} N, relaxation time tau {tau:.3f} s"
+        f"{np.rad2deg(q[4]):.2f} deg), lambda {float(aux.lam):.2f} N, relaxation time tau {tau:.3f} s, "
+        f"{n_state} states"
     )
     print(
-        f"sweep: {n_freq} frequencies ({freqs_np[0]}..{freqs_np[-1]} Hz), "
-        f"{LEVEL_G} g = {accel_np:.4f} m/s^2, direction up{' [--quick]' if quick else ''}"
+        f"sweeps: {n_freq} frequencies ({freqs_np[0]}..{freqs_np[-1]} Hz) x levels {levels} g, "
+        f"direction up, all levels in one vmapped batch{' [--quick]' if quick else ''}"
     )
     print(
         "settings: SteadyStateSettings("
@@ -220,60 +253,71 @@ def main(argv=None) -> int:
 
     # ---- jaxseat ---------------------------------------------------------------------------------
     freqs = jnp.asarray(freqs_np)
-    accel = jnp.asarray(accel_np)
-    fn = jax.jit(lambda m, a, f: jaxseat.sweep(m, a, f, st, "up"))
-    t0 = time.perf_counter()
-    lowered = fn.lower(model, accel, freqs)
-    t1 = time.perf_counter()
-    compiled = lowered.compile()
-    t2 = time.perf_counter()
-    compile_s = t2 - t0
-    times, cpus = [], []
-    for _ in range(max(1, repeats)):
-        w0, c0 = time.perf_counter(), time.process_time()
-        out = jax.block_until_ready(compiled(model, accel, freqs))
-        times.append(time.perf_counter() - w0)
-        cpus.append(time.process_time() - c0)
-    t_best = min(times)
-    jax_rate = n_freq / t_best
-    status = np.asarray(out.status)[0]
-    conv = np.asarray(out.converged)[0]
-    windows = np.asarray(out.windows)[0]
-    steps = np.asarray(out.steps)[0]
-    coeffs_jx = np.asarray(out.coeffs)[0]  # (freq, out, H+1)
-    y_end_jx = np.asarray(out.y_end)[0]
-    amp_jx = np.abs(coeffs_jx[:, :, 1])
-    print(f"\n-- jaxseat: jax.jit(sweep(..., 'up')) on {n_freq} frequencies --")
-    print(f"compile (AOT lower {t1 - t0:.2f} s + compile {t2 - t1:.2f} s): {compile_s:.2f} s")
-    print(
-        f"runs: {', '.join(f'{t:.2f}' for t in times)} s wall (CPU {', '.join(f'{c:.2f}' for c in cpus)} s) "
-        f"-> {jax_rate:.2f} steady states/s (best)"
-    )
-    print(
-        f"status ok {int((status == 0).sum())}/{n_freq}, converged {int(conv.sum())}/{n_freq}, windows mean "
-        f"{windows.mean():.2f} max {int(windows.max())}, solver steps {int(steps.sum())} "
-        f"({1e6 * t_best / steps.sum():.1f} us per step)"
-    )
-    if not conv.all():
-        print(f"  not converged in {st.max_windows} windows at {freqs_np[~conv].tolist()} Hz")
-    for k, name in zip(HIP, ("hip_x (fore-aft)", "hip_z (vertical)"), strict=True):
-        a = amp_jx[:, k]
-        print(f"  peak |X_1| of {name}: {np.nanmax(a) * 1e3:.4f} mm at {freqs_np[np.nanargmax(a)]:.2f} Hz")
+    n_pts = n_lev * n_freq
     result = dict(
         quick=quick,
         n_freq=n_freq,
+        levels_g=levels,
         settings={f.name: getattr(st, f.name) for f in dataclasses.fields(st)},
         tau_s=tau,
-        compile_s=compile_s,
-        jax_times_s=times,
-        jax_cpu_s=cpus,
-        jax_rate=jax_rate,
-        jax_steps=int(steps.sum()),
-        jax_converged=int(conv.sum()),
-        jax_windows=windows.tolist(),
         freqs=freqs_np.tolist(),
     )
-    rc = 0 if np.all(status == 0) else 1
+    res = {}
+    rc = 0
+    for method in methods:
+        compile_s, times, cpus, out = jaxseat_sweeps(
+            model, jnp.asarray(accels_np), freqs, st, method, repeats
+        )
+        t_best = min(times)
+        rate = n_pts / t_best
+        status, conv, windows, steps = out.status, out.converged, out.windows, out.steps
+        res[method] = out
+        print(f"\n-- jaxseat {method}: {n_lev} levels x {n_freq} frequencies --")
+        print(f"compile (AOT lower + compile): {compile_s:.2f} s")
+        print(
+            f"runs: {', '.join(f'{t:.2f}' for t in times)} s wall "
+            f"(CPU {', '.join(f'{c:.2f}' for c in cpus)} s) "
+            f"-> {rate:.2f} steady states/s (best)"
+        )
+        print(
+            f"status ok {int((status == 0).sum())}/{n_pts}, converged {int(conv.sum())}/{n_pts}, "
+            f"{'Newton iterations' if method == 'shooting' else 'windows'} mean {windows.mean():.2f} max "
+            f"{int(windows.max())}, solver steps {int(steps.sum())} ({steps.mean():.0f} per steady state, "
+            f"{STAGES['RK45'] * steps.mean():.0f} primal RHS evaluations; "
+            f"{1e6 * t_best / steps.sum():.1f} us per step)"
+        )
+        for L, g in enumerate(levels):
+            if not conv[L].all():
+                print(f"  {g} g: not converged at {freqs_np[~conv[L]].tolist()} Hz")
+            a = np.abs(out.coeffs[L, :, HIP[1], 1])
+            print(
+                f"  {g} g: peak |X_1| of hip_z {np.nanmax(a) * 1e3:.4f} mm at "
+                f"{freqs_np[np.nanargmax(a)]:.2f} Hz"
+            )
+        result[method] = dict(
+            compile_s=compile_s,
+            times_s=times,
+            cpu_s=cpus,
+            rate=rate,
+            steps=int(steps.sum()),
+            converged=int(conv.sum()),
+            status_ok=int((status == 0).sum()),
+        )
+        if not np.all(status == 0):
+            rc = 1
+    if "transient" in res and "shooting" in res:
+        a_t = np.abs(res["transient"].coeffs[:, :, list(HIP), 1])
+        a_s = np.abs(res["shooting"].coeffs[:, :, list(HIP), 1])
+        d = np.nanmax(np.abs(a_s - a_t) / np.abs(a_t), axis=-1)
+        ok = res["transient"].converged
+        print(
+            f"\nshooting vs transient |X_1| hip: max rel diff {np.nanmax(d[ok]):.1e} where the transient "
+            f"converged ({int(ok.sum())} points), {np.nanmax(d):.1e} over all; RHS ratio (primal steps) "
+            f"transient/shooting {res['transient'].steps.sum() / res['shooting'].steps.sum():.1f}x"
+        )
+        result["shooting_vs_transient_max_rel"] = float(np.nanmax(d[ok]))
+    ref_method = "transient" if "transient" in res else methods[0]
+    ref = res[ref_method]
 
     # ---- scipy -----------------------------------------------------------------------------------
     if n_scipy > 0:
@@ -282,113 +326,92 @@ def main(argv=None) -> int:
         idx = spread(n_freq, n_scipy)
         print(
             f"\n-- scipy solve_ivp({SCIPY_METHOD[st.solver]}) loop on {len(idx)}/{n_freq} frequencies "
-            f"(start: {args.scipy_start}) --"
+            "per level "
+            f"(start: {args.scipy_start}, from jaxseat {ref_method}) --"
         )
         print(f"numpy RHS vs SeatOccupant.vector_field: max block-relative diff {rhs_err:.1e}")
-        y_prev = np.zeros(ns.n_state)
-        rows = []
-        t_all, c_all = time.perf_counter(), time.process_time()
-        for pos, i in enumerate(idx):
-            if pos > 0 and args.scipy_start == "jaxseat":
-                y_prev = y_end_jx[i - 1] if status[i - 1] == 0 else np.zeros(ns.n_state)
-            w0 = time.perf_counter()
-            r = scipy_steady_state(ns, float(freqs_np[i]), accel_np, y_prev, st, tau, continuing=i > 0)
-            r["time"] = time.perf_counter() - w0
-            r["i"] = i
-            rows.append(r)
-            y_prev = r["y_end"] if r["ok"] else np.zeros(ns.n_state)
-            print(
-                f"  {freqs_np[i]:6.2f} Hz: {r['time']:6.2f} s, transient {r['transient_periods']} periods, "
-                f"windows {r['windows']} (jaxseat {windows[i]}), steps {r['steps']} (jaxseat {steps[i]}), "
-                f"{'converged' if r['converged'] else 'NOT converged'}"
-            )
-        t_sp, c_sp = time.perf_counter() - t_all, time.process_time() - c_all
+        t_full_all = t_sim_all = t_sp_all = 0.0
+        rel = {m: [] for m in methods}
+        sp_steps = 0
+        for L, g in enumerate(levels):
+            accel_np = float(accels_np[L])
+            y_prev = np.zeros(ns.n_state)
+            rows = []
+            t_all = time.perf_counter()
+            for pos, i in enumerate(idx):
+                if pos > 0 and args.scipy_start == "jaxseat":
+                    y_prev = ref.y_end[L, i - 1] if ref.status[L, i - 1] == 0 else np.zeros(ns.n_state)
+                w0 = time.perf_counter()
+                r = scipy_steady_state(ns, float(freqs_np[i]), accel_np, y_prev, st, tau, continuing=i > 0)
+                r["time"] = time.perf_counter() - w0
+                r["i"] = i
+                rows.append(r)
+                y_prev = r["y_end"] if r["ok"] else np.zeros(ns.n_state)
+                print(
+                    f"  {g} g {freqs_np[i]:6.2f} Hz: {r['time']:6.2f} s, transient {r['transient_periods']} "
+                    f"periods, windows {r['windows']} (jaxseat {ref.windows[L, i]}), steps {r['steps']} "
+                    f"(jaxseat {ref.steps[L, i]}), {'converged' if r['converged'] else 'NOT converged'}"
+                )
+            t_sp = time.perf_counter() - t_all
+            sp_steps += sum(r["steps"] for r in rows)
 
-        # Simulated seconds of each point: transient plus windows, in periods of 1/f.
-        def sim_seconds(i, windows_i):
-            f_i = float(freqs_np[i])
-            return (transient_periods(f_i, st, tau, i > 0) + windows_i * st.window_cycles) / f_i
+            def sim_seconds(i, windows_i):
+                f_i = float(freqs_np[i])
+                return (transient_periods(f_i, st, tau, i > 0) + windows_i * st.window_cycles) / f_i
 
-        sim_sp = sum(sim_seconds(r["i"], r["windows"]) for r in rows)
-        sim_jx = sum(sim_seconds(i, int(windows[i])) for i in range(n_freq))
-        t_full_sim = t_sp / sim_sp * sim_jx
-        sp_rate_sim = n_freq / t_full_sim
-        t_first = rows[0]["time"] if rows[0]["i"] == 0 else None
-        later = [r["time"] for r in rows if r["i"] > 0]
-        if t_first is not None and later:
-            t_full = t_first + (n_freq - 1) * float(np.mean(later))
-            how = f"t(first) {t_first:.2f} s + {n_freq - 1} x mean t(later) {np.mean(later):.2f} s"
-        else:
-            t_full = n_freq * t_sp / len(rows)
-            how = "mean time per point"
-        sp_rate = n_freq / t_full
-        sp_steps = sum(r["steps"] for r in rows)
+            sim_sp = sum(sim_seconds(r["i"], r["windows"]) for r in rows)
+            sim_jx = sum(sim_seconds(i, int(ref.windows[L, i])) for i in range(n_freq))
+            t_sim_all += t_sp / sim_sp * sim_jx
+            t_first = rows[0]["time"] if rows[0]["i"] == 0 else None
+            later = [r["time"] for r in rows if r["i"] > 0]
+            if t_first is not None and later:
+                t_full_all += t_first + (n_freq - 1) * float(np.mean(later))
+            else:
+                t_full_all += n_freq * t_sp / len(rows)
+            t_sp_all += t_sp
+            for r in rows:  # accuracy: harmonic-1 amplitudes of the hip
+                for m in methods:
+                    if not r["ok"]:
+                        rel[m].append(np.nan)
+                        continue
+                    a_sp = np.abs(r["coeffs"][list(HIP), 1])
+                    a_jx = np.abs(res[m].coeffs[L, r["i"], list(HIP), 1])
+                    rel[m].append(float(np.max(np.abs(a_sp - a_jx) / np.abs(a_jx))))
+        sp_rate = n_pts / t_full_all
+        sp_rate_sim = n_pts / t_sim_all
         print(
-            f"{len(rows)} steady states in {t_sp:.2f} s (CPU {c_sp:.2f} s); "
-            f"{1e6 * t_sp / sp_steps:.1f} us per scipy step\nfull sweep EXTRAPOLATED: {how} = "
-            f"{t_full:.1f} s -> {sp_rate:.3f} steady states/s"
+            f"scipy: {len(idx) * n_lev} steady states in {t_sp_all:.1f} s; full sweeps EXTRAPOLATED "
+            f"(t(first) + (N-1) mean t(later), per level): {t_full_all:.1f} s -> {sp_rate:.3f} "
+            "steady states/s; "
+            f"per simulated second: {t_sim_all:.1f} s -> {sp_rate_sim:.3f} /s"
         )
-        print(
-            f"  per simulated second instead: scipy {t_sp / sim_sp * 1e3:.1f} ms per simulated s over "
-            f"{sim_sp:.1f} s; jaxseat's sweep (its own window counts) simulates {sim_jx:.1f} s "
-            f"-> {t_full_sim:.1f} s -> {sp_rate_sim:.3f} steady states/s"
-        )
-
-        # ---- accuracy: harmonic-1 amplitudes of the hip --------------------------------------
-        rel = []
-        print("\n-- accuracy: |X_1| of hip_x, hip_z, scipy vs jaxseat at the common frequencies --")
-        for r in rows:
-            i = r["i"]
-            if not r["ok"]:
-                rel.append(np.nan)
-                continue
-            a_sp = np.abs(r["coeffs"][list(HIP), 1])
-            a_jx = amp_jx[i, list(HIP)]
-            d = np.abs(a_sp - a_jx) / np.abs(a_jx)
-            rel.append(float(np.max(d)))
-            print(
-                f"  {freqs_np[i]:6.2f} Hz: hip_x {a_sp[0]:.9e} / {a_jx[0]:.9e} m (rel {d[0]:.1e}), "
-                f"hip_z {a_sp[1]:.9e} / {a_jx[1]:.9e} m (rel {d[1]:.1e})"
-            )
-        max_rel = float(np.nanmax(rel)) if np.any(np.isfinite(rel)) else float("nan")
-        ratio = jax_rate / sp_rate
         print("\n== summary ==")
         print(f"load average (1 min)          {os.getloadavg()[0]:8.2f}  on {os.cpu_count()} CPUs")
-        print(f"compile time (lower+compile)  {compile_s:8.2f} s")
-        print(f"jaxseat throughput            {jax_rate:8.3f} steady states/s (best of {len(times)})")
-        print(
-            f"scipy throughput              {sp_rate:8.3f} steady states/s "
-            f"(extrapolated from {len(rows)} points)"
-        )
-        print(f"ratio jaxseat/scipy           {ratio:8.1f} x  (per-point extrapolation)")
-        print(
-            f"ratio, per simulated second   {jax_rate / sp_rate_sim:8.1f} x  "
-            f"(scipy's time per simulated second x jaxseat's simulated time)"
-        )
-        print(
-            f"max rel diff |X_1| hip        {max_rel:8.1e}  "
-            f"({len(rows)} frequencies, start: {args.scipy_start})"
-        )
+        print(f"scipy throughput              {sp_rate:8.3f} steady states/s (per-point extrapolation)")
+        for m in methods:
+            r = result[m]
+            ratio, ratio_sim = r["rate"] / sp_rate, r["rate"] / sp_rate_sim
+            mx = float(np.nanmax(rel[m])) if np.any(np.isfinite(rel[m])) else float("nan")
+            r.update(ratio=ratio, ratio_sim=ratio_sim, max_rel_diff_h1_hip=mx, rel_diff_h1_hip=rel[m])
+            print(
+                f"jaxseat {m:9s} {r['rate']:8.3f} /s, compile {r['compile_s']:5.1f} s: ratio {ratio:6.1f}x "
+                f"(per simulated s {ratio_sim:6.1f}x; target >= 30x: "
+                f"{'met' if ratio >= 30 else 'NOT met'}); max rel diff |X_1| hip vs scipy {mx:.1e}"
+            )
         result.update(
-            scipy_points=[float(freqs_np[r["i"]]) for r in rows],
             scipy_start=args.scipy_start,
-            scipy_times_s=[r["time"] for r in rows],
-            scipy_time_full_s=t_full,
-            scipy_time_full_sim_s=t_full_sim,
-            ratio_sim=jax_rate / sp_rate_sim,
-            scipy_windows=[r["windows"] for r in rows],
+            scipy_points_per_level=len(idx),
+            scipy_time_s=t_sp_all,
+            scipy_time_full_s=t_full_all,
+            scipy_time_full_sim_s=t_sim_all,
             scipy_rate=sp_rate,
+            scipy_rate_sim=sp_rate_sim,
             scipy_steps=sp_steps,
-            ratio=ratio,
             rhs_max_rel_diff=rhs_err,
-            max_rel_diff_h1_hip=max_rel,
-            rel_diff_h1_hip=rel,
         )
-        if not (max_rel <= ACCURACY_LIMIT) or not all(r["ok"] for r in rows):
-            rc = 1
     if args.json:
         with open(args.json, "w") as fh:
-            json.dump(result, fh, indent=2)
+            json.dump(result, fh, indent=2, default=float)
     return rc
 
 

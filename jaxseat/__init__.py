@@ -16,9 +16,16 @@ from ._foam import storage_loss_modulus as storage_loss_modulus
 from ._foam import table1 as table1
 from ._foam import tangent_modulus as tangent_modulus
 from ._foam import total_stress as total_stress
+from .engine._continuation import Branch as Branch
+from .engine._continuation import ContinuationSettings as ContinuationSettings
+from .engine._continuation import branch_events as branch_events
+from .engine._continuation import continuation as continuation
+from .engine._continuation import period_map as period_map
 from .engine._model import G as G
 from .engine._model import Harmonic as Harmonic
 from .engine._model import SteadyStateModel as SteadyStateModel
+from .engine._shooting import PeriodicOrbit as PeriodicOrbit
+from .engine._shooting import shooting as shooting
 from .engine._steady_state import STATUS_MAX_STEPS as STATUS_MAX_STEPS
 from .engine._steady_state import STATUS_MEANINGS as STATUS_MEANINGS
 from .engine._steady_state import STATUS_NONFINITE as STATUS_NONFINITE

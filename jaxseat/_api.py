@@ -83,23 +83,11 @@ def _progress(total: int, enabled: bool, desc: str, unit: str):
     return tqdm(total=total, disable=not enabled, desc=desc, unit=unit, file=sys.stderr)
 
 
-def sweep_chunks(spec: RunSpec, models_all, accels_all: np.ndarray, out: Path | None, progress: bool):
-    """Run the configured sweep over a batched model grid in chunks; returns (flat results, s).
+def chunk_plan(spec: RunSpec, n_points: int):
+    """(sharding or None, chunk size, number of chunks) for ``n_points`` grid points: chunks of
+    ``run.chunk_size`` rounded up to whole shares of the ``run.devices`` devices."""
+    from .engine._shard import grid_sharding
 
-    With ``run.devices`` > 1 every chunk is sharded over the devices along its grid axis
-    (:mod:`jaxseat.engine._shard`); the chunk size is rounded up to whole shares per device.
-
-    ``models_all`` has a leading grid-point axis on every array leaf, ``accels_all`` the peak base
-    acceleration (m/s²) per point. Chunks are padded to one compiled shape; with ``out`` and more
-    than one chunk, finished chunks are stored next to it so an interrupted run resumes.
-    Flat results: complex coefficients split into ``coeffs_re``/``coeffs_im`` with dims (point,
-    direction, freq_hz, output, harmonic0), and the per-point flags.
-    """
-    from .engine._shard import grid_sharding, shard_leading
-
-    settings = _settings(spec)
-    freqs = jnp.asarray(spec.freqs)
-    n_points = len(accels_all)
     try:
         sharding = grid_sharding(spec.run["devices"])
     except ValueError as e:
@@ -107,8 +95,34 @@ def sweep_chunks(spec: RunSpec, models_all, accels_all: np.ndarray, out: Path | 
     n_dev = 1 if sharding is None else sharding.mesh.size
     chunk = min(spec.run["chunk_size"], n_points)
     chunk = -(-chunk // n_dev) * n_dev  # whole shares per device (the last chunk is padded)
-    n_chunks = -(-n_points // chunk)
+    return sharding, chunk, -(-n_points // chunk)
+
+
+def sweep_chunks(spec: RunSpec, models_all, accels_all: np.ndarray, out: Path | None, progress: bool):
+    """Run the configured sweep over a batched model grid in chunks; returns (flat results, s).
+
+    With ``run.devices`` > 1 every chunk is sharded over the devices along its grid axis
+    (:mod:`jaxseat.engine._shard`); the chunk size is rounded up to whole shares per device.
+
+    ``models_all`` has a leading grid-point axis on every array leaf, ``accels_all`` the peak base
+    acceleration (m/s²) per point. With ``run.bucket = "cost"`` the points are ordered by a cost
+    proxy before chunking (:mod:`jaxseat._buckets`) so one slow point cannot slow the whole
+    grid; the results come back in grid order. Chunks are padded to one compiled shape; with ``out`` and more
+    than one chunk, finished chunks are stored next to it so an interrupted run resumes.
+    Flat results: complex coefficients split into ``coeffs_re``/``coeffs_im`` with dims (point,
+    direction, freq_hz, output, harmonic0), and the per-point flags.
+    """
+    from ._buckets import grid_order, inverse
+    from .engine._shard import shard_leading
+
+    settings = _settings(spec)
+    freqs = jnp.asarray(spec.freqs)
+    n_points = len(accels_all)
+    sharding, chunk, n_chunks = chunk_plan(spec, n_points)
     store = ChunkStore(out, spec.toml()) if out is not None and n_chunks > 1 else None
+    # Straggler control: chunk i holds the points order[i*chunk:(i+1)*chunk] (a deterministic
+    # order, so a resumed run finds the same chunks); results go back to grid order at the end.
+    order = grid_order(models_all, accels_all, spec.run["bucket"], n_chunks)
     dims = {
         "coeffs_re": ("direction", "freq_hz", "output", "harmonic0"),
         "coeffs_im": ("direction", "freq_hz", "output", "harmonic0"),
@@ -144,9 +158,10 @@ def sweep_chunks(spec: RunSpec, models_all, accels_all: np.ndarray, out: Path | 
     try:
         for i in range(n_chunks):
             done_before[0] = i * unit
-            idx = np.arange(i * chunk, (i + 1) * chunk)
-            valid = idx < n_points
-            idx = np.where(valid, idx, n_points - 1)  # pad the last chunk: one compiled shape for all
+            pos = np.arange(i * chunk, (i + 1) * chunk)
+            valid = pos < n_points
+            # Pad the last chunk (one compiled shape for all) with its last point.
+            idx = order[np.minimum(pos, n_points - 1)]
             if store is not None and store.done(i):
                 parts.append({k: v[valid] for k, v in store.load(i).items()})
                 bar.update((i + 1) * unit - bar.n)
@@ -178,10 +193,26 @@ def sweep_chunks(spec: RunSpec, models_all, accels_all: np.ndarray, out: Path | 
             set_progress_hook(None)
     bar.close()
     elapsed = time.perf_counter() - t0
-    flat = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    back = inverse(order)
+    flat = {k: np.concatenate([p[k] for p in parts])[back] for k in parts[0]}
     if store is not None:
         store.cleanup()
     return flat, elapsed
+
+
+def strain_flags(dims: tuple[str, ...], liftoff, over, strain_max: float) -> dict:
+    """``liftoff_fraction`` and ``out_of_range_fraction`` variables (sweeps and branches)."""
+    return {
+        "liftoff_fraction": variable(
+            dims,
+            liftoff,
+            "1",
+            "fraction of the period with a foam element that is loaded at rest out of contact",
+        ),
+        "out_of_range_fraction": variable(
+            dims, over, "1", f"fraction of the period with a foam strain beyond strain_max = {strain_max:g}"
+        ),
+    }
 
 
 def flag_variables(flat: dict, grid: dict, dims: tuple[str, ...], strain_max: float) -> dict:
@@ -209,18 +240,7 @@ def flag_variables(flat: dict, grid: dict, dims: tuple[str, ...], strain_max: fl
             "1",
             f"foam strain exceeded strain_max = {strain_max:g} (C1 extension used)",
         ),
-        "liftoff_fraction": variable(
-            dims,
-            unflatten(flat["liftoff"], grid),
-            "1",
-            "fraction of the period with a foam element that is loaded at rest out of contact",
-        ),
-        "out_of_range_fraction": variable(
-            dims,
-            unflatten(flat["over"], grid),
-            "1",
-            f"fraction of the period with a foam strain beyond strain_max = {strain_max:g}",
-        ),
+        **strain_flags(dims, unflatten(flat["liftoff"], grid), unflatten(flat["over"], grid), strain_max),
         "windows": variable(dims, unflatten(flat["windows"], grid), "1", "analysis windows integrated"),
         "solver_steps": variable(dims, unflatten(flat["steps"], grid), "1", "solver steps per steady state"),
     }
@@ -232,6 +252,15 @@ def _frequency_response(spec: RunSpec, out: Path | None, progress: bool) -> xr.D
     grid, values = _point_values(spec, names)
     models_all = build_foam_blocks(values, foam)
     _check_equilibria(models_all, values, foam)
+    if spec.direction == "continuation":
+        from ._continuation_api import branch_chunks, branch_dataset
+
+        flat, elapsed = branch_chunks(spec, models_all, values["accel_g"] * G, out, progress)
+        ds = branch_dataset(
+            spec, grid, flat, FoamBlock.output_names, FoamBlock.output_units, float(foam.strain_max)
+        )
+        ds.attrs.update(_attrs(spec, elapsed))
+        return ds
     labels = direction_labels(spec.direction)
     flat, elapsed = sweep_chunks(spec, models_all, values["accel_g"] * G, out, progress)
     flat["coeffs_re"] = flat["coeffs_re"][..., 0, :]

@@ -285,6 +285,7 @@ def build_problem(spec: RunSpec, data: dict[str, np.ndarray]):
         addresses=addrs,
         loss=fit["loss"],
         penalty=fit["failed_penalty"],
+        method=spec.method,
     )
     return problem, params, addrs, data, freqs, conds
 

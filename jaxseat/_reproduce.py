@@ -215,6 +215,45 @@ def _panel_title(letter: str, text: str) -> str:
     return f"({letter}) {text}"
 
 
+def _continuation_figure(sweep: xr.Dataset, outdir: Path) -> dict:
+    """Trace the 2.5 kg, 0.2 g, c = 10 N s/m branch through its folds and draw it over the
+    Fig. 8 (c) up/down sweeps (``sweep``: dims direction × freq_hz)."""
+    from ._continuation_plots import plot_branch, sweep_jumps
+
+    cfg = {
+        "model": "foam_block",
+        "foam_block": {"mass": 2.5, "damping": DAMPING_ALT, "viscoelastic": False},
+        "excitation": {"accel_g": 0.2},
+        "sweep": {"freq_hz": [1.5, 6.0], "direction": "continuation", "harmonics": 3},
+        "steady_state": {"rtol": 1e-9, "atol": 1e-11},
+        "run": {"progress": False},
+    }
+    branch = run(cfg, progress=False)
+    folds = np.sort(branch["fold_freq_hz"].values[np.isfinite(branch["fold_freq_hz"].values)])
+    plot_branch(
+        branch,
+        outdir / "fig08_continuation.png",
+        sweep=sweep,
+        title=(
+            f"Fig. 8 (c) traced through its folds: 2.5 kg, 0.2 g, c = {DAMPING_ALT:g} N s/m "
+            "(elastic + damper)"
+        ),
+        zoom=(2.8, 3.6),
+    )
+    f = sweep["freq_hz"].values
+    amp = sweep["amplitude"].sel(harmonic=1)
+    jumps = {}
+    for d in ("up", "down"):
+        j = sweep_jumps(f, amp.sel(direction=d).values)
+        jumps[d] = [_f(f[j]), _f(f[j + 1])]
+    return {
+        "folds_hz": [round(_f(x), 5) for x in folds],
+        "sweep_jumps_hz": jumps,
+        "unstable_points": int((~branch["stable"].values[: int(branch["n_points"])].astype(bool)).sum()),
+        "points": int(branch["n_points"]),
+    }
+
+
 def reproduce(outdir: Path, progress: bool = True, with_fits: bool = False) -> dict:
     """Write Figs. 1, 6, 7, 8(a–c), 9(a–d) and the seat's Figs. 10–12 (PNG + NetCDF + TOML) into
     ``outdir``; ``with_fits`` adds the identification experiments under ``outdir/fits``.
@@ -300,6 +339,7 @@ def reproduce(outdir: Path, progress: bool = True, with_fits: bool = False) -> d
     log("fig07.png  natural frequency vs mass", t0)
 
     # Figs. 8 and 9: one frequency-response run per foam mode, sliced per figure.
+    fold_sweep = None
     for mode, visc in MODES.items():
         t0 = time.perf_counter()
         ds = run(frequency_response_config(mode), progress=False)
@@ -345,6 +385,8 @@ def reproduce(outdir: Path, progress: bool = True, with_fits: bool = False) -> d
                 ncols=2,
                 fn_label=f"linearized f_n ({f_form})",
             )
+            if tag == f"elastic_c{DAMPING_ALT:g}":
+                fold_sweep = d8.sel(accel_g=0.2)  # the case with multiple solutions
             summary[tag] = {"quality": _quality(d), **measure_response(d)}
             summary[tag]["quality"]["wall_time_s"] = _f(ds.attrs.get("wall_time_s", np.nan))
         log(
@@ -353,6 +395,11 @@ def reproduce(outdir: Path, progress: bool = True, with_fits: bool = False) -> d
             f"failed {summary[mode]['quality']['failed']})",
             t0,
         )
+
+    if fold_sweep is not None:  # the Fig. 8 (c) hysteresis traced through its folds
+        t0 = time.perf_counter()
+        summary["continuation"] = _continuation_figure(fold_sweep, outdir)
+        log(f"fig08_continuation.png  folds {summary['continuation']['folds_hz']} Hz", t0)
 
     from ._seat_reproduce import reproduce_seat  # Figs. 10-12 (seat-occupant model)
 

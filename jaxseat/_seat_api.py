@@ -270,6 +270,15 @@ def _frequency_response_dataset(spec: RunSpec, foam: FoamParams, out: Path | Non
     reports = dict(zip(map(key, mpoints), equilibria(spec, foam, mpoints, mgrid, strict=True), strict=True))
     models_all = _models_at_equilibrium(spec, foam, points, [reports[key(p)] for p in points])
     accels = np.asarray([p["accel_g"] for p in points]) * G
+    if spec.direction == "continuation":
+        from ._continuation_api import branch_chunks, branch_dataset
+
+        flat, elapsed = branch_chunks(spec, models_all, accels, out, progress)
+        names = SeatOccupant.output_names
+        ds = branch_dataset(
+            spec, grid, flat, names, SeatOccupant.output_units, float(foam.strain_max), names.index("hip_z")
+        )
+        return ds, elapsed
     flat, elapsed = sweep_chunks(spec, models_all, accels, out, progress)
 
     g = tuple(grid)

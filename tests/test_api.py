@@ -6,7 +6,6 @@ import pytest
 import xarray as xr
 
 import jaxseat
-from jaxseat import _api
 from jaxseat._cli import main
 
 CFG = {
@@ -63,28 +62,18 @@ def test_netcdf_round_trip(result, tmp_path):
     assert back["amplitude"].attrs["units"] == "m"
 
 
-def test_interrupted_run_keeps_finished_chunks_and_resumes(tmp_path, monkeypatch):
+def test_interrupted_run_keeps_finished_chunks_and_resumes(tmp_path, sweep_calls):
     out = tmp_path / "sweep.nc"
-    calls = []
-    real = _api.sweep_grid
-
-    def failing(*args, **kwargs):
-        calls.append(1)
-        if len(calls) == 2:
-            raise KeyboardInterrupt
-        return real(*args, **kwargs)
-
-    monkeypatch.setattr(_api, "sweep_grid", failing)
+    sweep_calls.interrupt_at(2)
     with pytest.raises(KeyboardInterrupt):
         jaxseat.run(CFG, out=out)
     parts = sorted((tmp_path / "sweep.nc.parts").glob("chunk_*.nc"))
     assert [p.name for p in parts] == ["chunk_00000.nc"]
     assert not out.exists()
 
-    calls.clear()
-    monkeypatch.setattr(_api, "sweep_grid", lambda *a, **k: (calls.append(1), real(*a, **k))[1])
+    sweep_calls.count()
     ds = jaxseat.run(CFG, out=out)
-    assert len(calls) == 1  # only the unfinished chunk was computed
+    assert sweep_calls.n == 1  # only the unfinished chunk was computed
     assert out.exists() and not (tmp_path / "sweep.nc.parts").exists()
     ref = jaxseat.run(CFG)
     np.testing.assert_allclose(ds["amplitude"].values, ref["amplitude"].values, rtol=1e-12)

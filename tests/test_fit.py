@@ -80,11 +80,14 @@ def test_latin_hypercube_fills_each_stratum_once():
 
 
 # --- gradients through the diffrax solves ------------------------------------------------------------
-def test_jacobian_matches_central_differences():
+@pytest.mark.parametrize("method", ["transient", "shooting"])
+def test_jacobian_matches_central_differences(method):
     """Forward-mode J of the residuals (viscoelastic block, three parameters) against central
-    differences; tight integrator and convergence tolerances so that FD noise stays below 1e-6."""
+    differences; tight integrator and convergence tolerances so that FD noise stays below 1e-6.
+    With shooting, J comes from the implicit function theorem at the converged orbits."""
     cfg = _block_config(12.0, levels=(0.05,), freqs=[3.0, 5.5, 6.5], harmonics=2)
     cfg["foam_block"]["viscoelastic"] = True
+    cfg["sweep"]["method"] = method
     cfg["steady_state"] = {
         "transient_cycles": 10.0,
         "transient_seconds": 1.0,
@@ -123,7 +126,7 @@ def test_jacobian_matches_central_differences():
         e[i] = h
         fd = (np.asarray(f(u + e)) - np.asarray(f(u - e))) / (2 * h)
         err = np.linalg.norm(jac_u[:, i] - fd) / np.linalg.norm(fd)
-        assert err < 1e-4, (params[i].name, err)
+        assert err < 1e-4, (method, params[i].name, err)
 
 
 # --- recovery from synthetic data -----------------------------------------------------------------

@@ -78,6 +78,27 @@ class PeriodicOrbit(eqx.Module):
     steps: Int[Array, ""]
 
 
+def sample_orbit(model: SteadyStateModel, drive: Harmonic, y0, settings: SteadyStateSettings, aux):
+    """One sampled period from y0 at phase 0: (harmonic coefficients, peak strain, lift-off and
+    out-of-range fractions, y(T), status, solver steps)."""
+    period = 1.0 / drive.freq_hz
+    n = settings.samples_per_cycle
+    ts = jnp.arange(n) * (period / n)
+    ys, y_end, status, steps = integrate(model, drive, y0, period, settings, aux, ts)
+    outs = jax.vmap(lambda t, yy: model.outputs(t, yy, drive, aux))(ts, ys)
+    coeffs = harmonic_coefficients(outs, n, settings.harmonics)
+    strains = jax.vmap(lambda yy: model.strains(yy, aux))(ys)
+    dt = y0.dtype
+    if strains.shape[1]:
+        contact_eq = model.strains(model.initial_state(aux), aux) > 0
+        peak = jnp.max(strains)
+        lift = jnp.mean(jnp.any((strains <= 0) & contact_eq[None, :], axis=1).astype(dt))
+        over = jnp.mean(jnp.any(strains > model.strain_max(), axis=1).astype(dt))
+    else:
+        peak, lift, over = (jnp.asarray(jnp.nan, dt),) * 3
+    return coeffs, peak, lift, over, y_end, status, steps
+
+
 def _forward(settings: SteadyStateSettings) -> SteadyStateSettings:
     """``settings`` with forward-mode solves (what ``jax.jacfwd`` of the flow needs)."""
     return settings if settings.adjoint == "forward" else dataclasses.replace(settings, adjoint="forward")
@@ -139,20 +160,7 @@ def shooting(
     period = 1.0 / drive.freq_hz
     _, v_end, _, steps_p = integrate(model, drive, y_star, period, settings, aux)
     y_orbit = y_star + jnp.linalg.lstsq(mono - jnp.eye(y_star.shape[0]), y_star - v_end)[0]
-    n = settings.samples_per_cycle
-    ts = jnp.arange(n) * (period / n)
-    ys, y_end, status, steps_o = integrate(model, drive, y_orbit, period, settings, aux, ts)
-    outs = jax.vmap(lambda t, yy: model.outputs(t, yy, drive, aux))(ts, ys)
-    coeffs = harmonic_coefficients(outs, n, settings.harmonics)
-    strains = jax.vmap(lambda yy: model.strains(yy, aux))(ys)
-    dt = y_eq.dtype
-    if strains.shape[1]:
-        contact_eq = model.strains(y_eq, aux) > 0
-        peak = jnp.max(strains)
-        lift = jnp.mean(jnp.any((strains <= 0) & contact_eq[None, :], axis=1).astype(dt))
-        over = jnp.mean(jnp.any(strains > model.strain_max(), axis=1).astype(dt))
-    else:
-        peak, lift, over = (jnp.asarray(jnp.nan, dt),) * 3
+    coeffs, peak, lift, over, y_end, status, steps_o = sample_orbit(model, drive, y_orbit, settings, aux)
     residual = jax.lax.stop_gradient(jnp.linalg.norm(y_end - y_orbit))
     ok = status == STATUS_OK
     fmax = jnp.max(jnp.abs(mult))

@@ -19,8 +19,8 @@ import jax.numpy as jnp
 from jaxtyping import Array, Complex, Float
 
 from ..engine._model import Harmonic, SteadyStateModel
-from ..engine._steady_state import STATUS_OK, SteadyStateSettings, steady_state
-from ..engine._sweep import sweep
+from ..engine._steady_state import STATUS_OK, SteadyStateSettings
+from ..engine._sweep import _solver, sweep
 from ._address import Address, apply
 
 LOSSES = ("log", "linear")
@@ -55,6 +55,8 @@ class FrfProblem(eqx.Module):
         log_amp, amp, amp_scale, amp_weight: amplitude terms per row.
         phase_row, phase, phase_weight: the rows with a fitted phase, their phase (rad) and weight.
         settings, direction, addresses, loss, penalty: static configuration.
+        method: "transient" or "shooting" (derivatives of shooting orbits by the implicit
+            function theorem, :mod:`jaxseat.engine._shooting`).
     """
 
     models: SteadyStateModel
@@ -73,6 +75,7 @@ class FrfProblem(eqx.Module):
     addresses: tuple[Address, ...] = eqx.field(static=True)
     loss: str = eqx.field(static=True, default="log")
     penalty: float = eqx.field(static=True, default=5.0)
+    method: str = eqx.field(static=True, default="transient")
 
     def coefficients(self, theta: Float[Array, " P"]) -> tuple[Complex[Array, " N"], Array]:
         """Complex harmonic coefficient and solver status of every data row at parameters θ."""
@@ -82,7 +85,7 @@ class FrfProblem(eqx.Module):
             def one(c, f):
                 model = apply(jax.tree.map(lambda x: x[c], self.models), self.addresses, theta)
                 aux = model.prepare()
-                ss = steady_state(model, Harmonic(f, self.accel[c]), None, self.settings, aux)
+                ss = _solver(self.method)(model, Harmonic(f, self.accel[c]), None, self.settings, aux)
                 return ss.coeffs, ss.status
 
             coeffs, status = jax.vmap(one)(ix.pair_cond, ix.pair_freq)
@@ -91,7 +94,7 @@ class FrfProblem(eqx.Module):
 
         def per_condition(model, accel):
             model = apply(model, self.addresses, theta)
-            ss = sweep(model, accel, self.freqs, self.settings, self.direction)
+            ss = sweep(model, accel, self.freqs, self.settings, self.direction, method=self.method)
             return ss.coeffs, ss.status
 
         coeffs, status = jax.vmap(per_condition)(self.models, self.accel)  # (C, D, F, out, H+1)

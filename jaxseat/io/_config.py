@@ -17,6 +17,7 @@ from typing import Any
 
 import tomli_w
 
+from .._buckets import BUCKETS
 from .._foam import DEFAULT_STRAIN_MAX, TABLE1_A, TABLE1_ALPHA, TABLE1_K
 from ..engine._sweep import DIRECTIONS
 
@@ -65,9 +66,12 @@ EXCITATION_KEYS = {
     "accel_g": Key("grid_float", 0.1, "g (peak base acceleration, g = 9.81 m/s^2)", _positive, "> 0"),
 }
 
+# "continuation": pseudo-arclength continuation of periodic orbits from the first to the last
+# sweep frequency (jaxseat.engine._continuation), with the [continuation] table's step control.
+SWEEP_DIRECTIONS = (*DIRECTIONS, "continuation")
 SWEEP_KEYS = {
     "freq_hz": Key("freqs", None, "Hz"),
-    "direction": Key("str", "independent", "", lambda d: d in DIRECTIONS, f"one of {DIRECTIONS}"),
+    "direction": Key("str", "independent", "", lambda d: d in SWEEP_DIRECTIONS, f"one of {SWEEP_DIRECTIONS}"),
     "harmonics": Key("int", 3, "", lambda h: h >= 1, ">= 1"),
     "method": Key(
         "str", "transient", "", lambda m: m in ("transient", "shooting"), "'transient' or 'shooting'"
@@ -104,6 +108,17 @@ ANALYSIS_KEYS = {
     "kind": Key("str", "frequency_response", "", lambda k: k in ANALYSIS_KINDS, f"one of {ANALYSIS_KINDS}"),
 }
 
+CONTINUATION_KEYS = {
+    "max_points": Key("int", 400, "points per branch (buffer size)", lambda n: n >= 3, ">= 3"),
+    "ds0": Key("float", 0.005, "first arclength step (scaled)", _positive, "> 0"),
+    "ds_min": Key("float", 1e-6, "smallest arclength step (scaled)", _positive, "> 0"),
+    "ds_max": Key("float", 0.02, "largest arclength step (scaled)", _positive, "> 0"),
+    "newton_iterations": Key("int", 6, "corrector iterations per step", lambda n: n >= 2, ">= 2"),
+    "newton_tol": Key("float", 1e-9, "relative corrector residual", _positive, "> 0"),
+    "max_turn": Key("float", 0.3, "rad", lambda x: 0 < x < math.pi, "in (0, pi)"),
+    "warmup_cycles": Key("int", 10, "periods before the first orbit", _nonneg, ">= 0"),
+}
+
 CYCLIC_KEYS = {
     "strain_rate": Key("float", 0.0043, "1/s", _positive, "> 0"),
     "strain_peak": Key("float", 0.667, "1", lambda x: 0 < x < 1, "in (0, 1)"),
@@ -115,6 +130,9 @@ RUN_KEYS = {
     "chunk_size": Key("int", 64, "grid points per compiled batch", _positive, ">= 1"),
     "progress": Key("bool", True, ""),
     "devices": Key("devices", 1, "devices the grid is sharded over: 'all' or a count"),
+    # Straggler control (jaxseat._buckets): "cost" orders the grid points by a cost proxy before
+    # chunking, so slow points share chunks; "none" keeps the grid order.
+    "bucket": Key("str", "cost", "", lambda s: s in BUCKETS, f"one of {BUCKETS}"),
 }
 
 # --- seat-occupant model (MODEL.md §5) ------------------------------------------------------------
@@ -265,6 +283,7 @@ TOP_KEYS = {
     "run",
     "cyclic_test",
     "fit",
+    "continuation",
     *(k for k in MODEL_SECTIONS if k != "foam"),
 }
 
@@ -290,6 +309,7 @@ class RunSpec:
     transient: dict[str, Any] = field(default_factory=dict)
     fit: dict[str, Any] = field(default_factory=dict)  # the [fit] table, empty when absent
     method: str = "transient"  # sweep.method
+    continuation: dict[str, Any] = field(default_factory=dict)  # the [continuation] table, resolved
 
     def toml(self) -> str:
         """The resolved configuration (defaults filled in) as TOML text."""
@@ -564,6 +584,29 @@ def load_config(config: str | Path | dict) -> RunSpec:
     sweep_tab = cfg.get("sweep", {})
     _check_keys(sweep_tab, SWEEP_KEYS, "sweep")
     sweep = _section({"sweep": {k: v for k, v in sweep_tab.items() if k != "freq_hz"}}, "sweep", SWEEP_KEYS)
+    continuation = _section(cfg, "continuation", CONTINUATION_KEYS)
+    if sweep["direction"] == "continuation":
+        if sweep_tab.get("method") == "transient":
+            raise ConfigError(
+                "config key 'sweep.method' = 'transient' cannot trace a branch: sweep.direction = "
+                "'continuation' continues periodic orbits by shooting; drop sweep.method or set 'shooting'"
+            )
+        sweep["method"] = "shooting"
+        if not (continuation["ds_min"] <= continuation["ds0"] <= continuation["ds_max"]):
+            raise ConfigError(
+                "config keys 'continuation.ds_min' <= 'continuation.ds0' <= 'continuation.ds_max' must hold, "
+                f"got {continuation['ds_min']}, {continuation['ds0']}, {continuation['ds_max']}"
+            )
+        if "fit" in cfg:
+            raise ConfigError(
+                "config section 'fit' needs sweep.direction = 'independent', 'up', 'down' or 'both', "
+                "not 'continuation'"
+            )
+    elif "continuation" in cfg:
+        raise ConfigError(
+            "config section 'continuation' applies only with sweep.direction = 'continuation'; "
+            f"got {sweep['direction']!r}"
+        )
     fit = fit_section(cfg) if "fit" in cfg else {}
     if fit and analysis != "frequency_response":
         raise ConfigError(
@@ -575,6 +618,11 @@ def load_config(config: str | Path | dict) -> RunSpec:
                 "config key 'sweep.freq_hz' is missing: give a list of Hz or {start, stop, step}"
             )
         freqs = parse_freqs(sweep_tab["freq_hz"])
+        if sweep["direction"] == "continuation" and (len(freqs) < 2 or freqs[0] == freqs[-1]):
+            raise ConfigError(
+                "config key 'sweep.freq_hz' must give two different frequencies for sweep.direction = "
+                "'continuation' (the branch runs from the first to the last)"
+            )
     else:
         freqs = parse_freqs(sweep_tab["freq_hz"]) if "freq_hz" in sweep_tab else []
     steady_schema = {
@@ -617,6 +665,8 @@ def load_config(config: str | Path | dict) -> RunSpec:
         "analysis": {"kind": analysis},
         "run": run,
     }
+    if sweep["direction"] == "continuation":
+        raw["continuation"] = continuation
     if analysis == "cyclic_test":
         raw = {"model": model, "foam": foam, "analysis": {"kind": analysis}, "cyclic_test": cyclic}
     if analysis == "transient":
@@ -639,4 +689,5 @@ def load_config(config: str | Path | dict) -> RunSpec:
         transient=transient,
         fit=fit,
         method=sweep["method"],
+        continuation=continuation if sweep["direction"] == "continuation" else {},
     )

@@ -1,0 +1,254 @@
+"""``[sweep] direction = "continuation"``: traced branches of periodic orbits as a labeled Dataset.
+
+Every grid point (model parameters × level) gets one branch from the first to the last sweep
+frequency (:func:`jaxseat.engine._continuation.continuation`), vmapped in chunks of
+``run.chunk_size`` and sharded like the sweeps. Points along a branch are not on a common
+frequency grid, so the layout is (grid..., ``point``) with ``freq_hz`` a variable; folds and
+period doublings (``fold`` and ``period_doubling`` dims, NaN-padded) and the hysteresis range
+come per grid point, and the ``folds`` attribute lists them as JSON.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import xarray as xr
+
+from .engine._continuation import Branch, ContinuationSettings, branch_events, continuation
+from .engine._shard import shard_leading
+from .engine._steady_state import STATUS_MEANINGS, SteadyStateSettings
+from .io._config import ConfigError, RunSpec
+from .io._results import ChunkStore, coords_for, unflatten, variable
+
+
+@eqx.filter_jit
+def continuation_grid(models, accels, f_start: float, f_end: float, settings, cont) -> Branch:
+    """:func:`continuation` vmapped over a batch of models (leading axis) and levels (m/s²)."""
+    return jax.vmap(lambda m, a: continuation(m, a, f_start, f_end, settings, cont))(models, accels)
+
+
+def continuation_settings(spec: RunSpec) -> ContinuationSettings:
+    try:
+        return ContinuationSettings(**spec.continuation)
+    except ValueError as e:
+        raise ConfigError(str(e)) from None
+
+
+_DIMS = {
+    "freq_hz": (),
+    "arclength": (),
+    "coeffs_re": ("output", "harmonic0"),
+    "coeffs_im": ("output", "harmonic0"),
+    "dfds": (),
+    "pd_sign": (),
+    "floquet_max": (),
+    "newton": (),
+    "valid": (),
+    "max_strain": (),
+    "liftoff": (),
+    "over": (),
+}
+
+
+def branch_chunks(spec: RunSpec, models_all, accels_all: np.ndarray, out: Path | None, progress: bool):
+    """Trace one branch per grid point, in chunks; returns (flat per-point arrays, per-branch
+    arrays, seconds). Finished chunks are stored next to ``out`` so an interrupted run resumes."""
+    from ._api import _progress, _settings, chunk_plan
+
+    settings: SteadyStateSettings = _settings(spec)
+    cont = continuation_settings(spec)
+    f_start, f_end = float(spec.freqs[0]), float(spec.freqs[-1])
+    n_points = len(accels_all)
+    sharding, chunk, n_chunks = chunk_plan(spec, n_points)
+    store = ChunkStore(out, spec.toml()) if out is not None and n_chunks > 1 else None
+    dims = {k: ("point_on_branch", *v) for k, v in _DIMS.items()} | {
+        "n_points": (),
+        "status": (),
+        "reached_end": (),
+    }
+    bar = _progress(n_chunks, progress, "continuation", "chunk")
+    parts = []
+    t0 = time.perf_counter()
+    for i in range(n_chunks):
+        idx = np.arange(i * chunk, (i + 1) * chunk)
+        valid = idx < n_points
+        idx = np.where(valid, idx, n_points - 1)
+        if store is not None and store.done(i):
+            parts.append({k: v[valid] for k, v in store.load(i).items()})
+            bar.update(1)
+            continue
+        models = shard_leading(jax.tree.map(lambda x, i=idx: x[i], models_all), sharding)
+        accels = shard_leading(jnp.asarray(np.asarray(accels_all)[idx]), sharding)
+        br = continuation_grid(models, accels, f_start, f_end, settings, cont)
+        c = np.asarray(br.coeffs)
+        data = {
+            "freq_hz": np.asarray(br.freq_hz),
+            "arclength": np.asarray(br.arclength),
+            "coeffs_re": c.real,
+            "coeffs_im": c.imag,
+            "dfds": np.asarray(br.dfds),
+            "pd_sign": np.asarray(br.pd_sign),
+            "floquet_max": np.asarray(br.floquet_max),
+            "newton": np.asarray(br.newton).astype(np.int32),
+            "valid": np.asarray(br.valid),
+            "max_strain": np.asarray(br.max_strain),
+            "liftoff": np.asarray(br.liftoff_fraction, dtype=float),
+            "over": np.asarray(br.out_of_range_fraction, dtype=float),
+            "n_points": np.asarray(br.n_points).astype(np.int32),
+            "status": np.asarray(br.status).astype(np.int32),
+            "reached_end": np.asarray(br.reached_end),
+        }
+        if store is not None:
+            store.save(i, {k: v[valid] for k, v in data.items()}, dims)
+        parts.append({k: v[valid] for k, v in data.items()})
+        bar.update(1)
+    bar.close()
+    elapsed = time.perf_counter() - t0
+    flat = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    if store is not None:
+        store.cleanup()
+    return flat, elapsed
+
+
+def _pad(rows: list[list[float]]) -> np.ndarray:
+    width = max([len(r) for r in rows] + [1])
+    out = np.full((len(rows), width), np.nan)
+    for i, r in enumerate(rows):
+        out[i, : len(r)] = r
+    return out
+
+
+def branch_dataset(
+    spec: RunSpec,
+    grid: dict,
+    flat: dict,
+    output_names: tuple[str, ...],
+    output_units: tuple[str, ...],
+    strain_max: float,
+    amplitude_output: int = 0,
+) -> xr.Dataset:
+    """The Dataset of traced branches; ``amplitude_output`` is the output whose harmonic-1
+    amplitude the folds are reported at (the foam block's displacement, the seat's hip_z)."""
+    from ._api import strain_flags
+
+    g = tuple(grid)
+    dp = (*g, "point")
+    coeffs = unflatten(flat["coeffs_re"] + 1j * flat["coeffs_im"], grid)  # (..., P, out, H+1)
+    h = np.arange(1, spec.harmonics + 1)
+    n_branch = len(flat["n_points"])
+    events = [
+        branch_events(
+            flat["freq_hz"][b],
+            flat["arclength"][b],
+            flat["dfds"][b],
+            flat["pd_sign"][b],
+            np.abs(
+                flat["coeffs_re"][b, :, amplitude_output, 1]
+                + 1j * flat["coeffs_im"][b, :, amplitude_output, 1]
+            ),
+        )
+        for b in range(n_branch)
+    ]
+    fold_f = _pad([[e["freq_hz"] for e in ev["folds"]] for ev in events])
+    fold_a = _pad([[e["amplitude"] for e in ev["folds"]] for ev in events])
+    pd_f = _pad([[e["freq_hz"] for e in ev["period_doublings"]] for ev in events])
+    hyst = np.array([ev["hysteresis_hz"] or (np.nan, np.nan) for ev in events], dtype=float)
+    fm = unflatten(flat["floquet_max"], grid)
+    valid = unflatten(flat["valid"], grid).astype(bool)
+    amp_unit = output_units[amplitude_output]
+    data = {
+        "freq_hz": variable(dp, unflatten(flat["freq_hz"], grid), "Hz", "excitation frequency of the point"),
+        "arclength": variable(dp, unflatten(flat["arclength"], grid), "1", "scaled pseudo-arclength"),
+        "amplitude": variable(
+            (*dp, "output", "harmonic"),
+            np.abs(coeffs[..., 1:]),
+            ", ".join(output_units),
+            "peak amplitude of harmonic h of each output (units per output: output_units)",
+        ),
+        "phase": variable(
+            (*dp, "output", "harmonic"),
+            np.angle(coeffs[..., 1:]),
+            "rad",
+            "phase of harmonic h, x ~ A cos(h w t + phase), t = 0 at an upward zero crossing of z''",
+        ),
+        "mean_offset": variable((*dp, "output"), coeffs[..., 0].real, ", ".join(output_units), "mean"),
+        "floquet_max": variable(dp, fm, "1", "largest Floquet multiplier modulus of the orbit"),
+        "stable": variable(
+            dp, valid & (fm <= 1.0 + 1e-9), "1", "no Floquet multiplier outside the unit circle"
+        ),
+        "fold_test": variable(
+            dp, unflatten(flat["dfds"], grid), "Hz", "df/ds: frequency part of the tangent"
+        ),
+        "period_doubling_test": variable(
+            dp, unflatten(flat["pd_sign"], grid), "1", "sign det(M + I): flips when a multiplier crosses -1"
+        ),
+        "newton_iterations": variable(dp, unflatten(flat["newton"], grid), "1", "corrector iterations"),
+        "valid": variable(dp, valid, "1", "the point exists (branches end at different lengths)"),
+        "max_strain": variable(dp, unflatten(flat["max_strain"], grid), "1", "largest foam strain"),
+        **strain_flags(dp, unflatten(flat["liftoff"], grid), unflatten(flat["over"], grid), strain_max),
+        "n_points": variable(g, unflatten(flat["n_points"], grid), "1", "points on the branch"),
+        "status": variable(
+            g,
+            unflatten(flat["status"], grid),
+            "1",
+            "branch status code",
+            flag_meanings=" ".join(
+                f"{k}={v.replace(' ', '_')}" for k, v in {**STATUS_MEANINGS, 4: "step collapse"}.items()
+            ),
+        ),
+        "reached_end": variable(
+            g, unflatten(flat["reached_end"], grid), "1", "branch reached the last frequency"
+        ),
+        "fold_freq_hz": variable(
+            (*g, "fold"),
+            unflatten(fold_f, grid),
+            "Hz",
+            "saddle-node folds (Hermite-interpolated extremum of f(s))",
+        ),
+        "fold_amplitude": variable(
+            (*g, "fold"),
+            unflatten(fold_a, grid),
+            amp_unit,
+            f"harmonic-1 amplitude of {output_names[amplitude_output]} at each fold",
+        ),
+        "period_doubling_freq_hz": variable(
+            (*g, "period_doubling"), unflatten(pd_f, grid), "Hz", "period-doubling points"
+        ),
+        "hysteresis_low_hz": variable(
+            g, unflatten(hyst[:, 0], grid), "Hz", "lowest fold: hysteresis range start"
+        ),
+        "hysteresis_high_hz": variable(
+            g, unflatten(hyst[:, 1], grid), "Hz", "highest fold: hysteresis range end"
+        ),
+    }
+    coords = {
+        **coords_for(grid, spec.units),
+        "point": xr.Variable("point", np.arange(coeffs.shape[len(g)])),
+        "output": xr.Variable("output", list(output_names)),
+        "output_units": xr.Variable("output", list(output_units)),
+        "harmonic": xr.Variable("harmonic", h, {"units": "1"}),
+    }
+    ds = xr.Dataset(data, coords=coords)
+    names = list(grid)
+    flat_coords = [dict(zip(names, vals, strict=True)) for vals in np.ndindex(*[len(grid[k]) for k in names])]
+    summary = []
+    for b, ev in enumerate(events):
+        at = {k: grid[k][i] for k, i in flat_coords[b].items()} if names else {}
+        summary.append(
+            {
+                **at,
+                "folds_hz": [round(e["freq_hz"], 6) for e in ev["folds"]],
+                "period_doublings_hz": [round(e["freq_hz"], 6) for e in ev["period_doublings"]],
+                "hysteresis_hz": None
+                if ev["hysteresis_hz"] is None
+                else [round(x, 6) for x in ev["hysteresis_hz"]],
+            }
+        )
+    ds.attrs["folds"] = json.dumps(summary)
+    return ds

@@ -1,0 +1,439 @@
+"""Pseudo-arclength continuation of periodic orbits in the excitation frequency (issue 5).
+
+Unknowns u = (y₀, f): the state at excitation phase 0 and the frequency (Hz). The period map is
+taken in phase time τ = f·t ∈ [0, 1], dy/dτ = F(τ/f, y; f)/f, so f enters as a parameter and
+the Jacobian [∂Φ/∂y₀ ∂Φ/∂f] of the (n + 1) unknowns comes from one ``jax.jacfwd`` through a
+``diffrax.ForwardMode`` solve. Each step
+
+1. predicts u_p = u_k + Δs·t_k along the unit tangent t_k (null vector of [M − I, Φ_f], oriented
+   like the previous one),
+2. corrects by Newton on G(u) = (Φ(y₀; f) − y₀, ⟨W t_k, u − u_p⟩) = 0 (least-squares steps, so
+   neutral inert states get none),
+3. accepts the point if Newton converged within ``newton_iterations``, the tangent turned by
+   less than ``max_turn`` and the state is finite; otherwise halves Δs and retries.
+
+Δs grows by 1.5 after quick convergence (at most two corrections) up to ``ds_max``. Arclength
+uses the scaled metric W = diag(1/(n σ_y²), 1/σ_f²): σ_y per state, the largest |y| on the first
+orbit or at a branch point so far (so metres, m/s and pascals mix sensibly; the states count as
+their rms); σ_f, the frequency range. Everything runs in one
+``lax.while_loop`` with fixed-size buffers, so a batch of branches (levels, masses) vmaps.
+
+Per point: the Floquet multipliers (eigenvalues of M at the converged point), the fold test
+function df/ds (tangent's frequency component; a sign change is a saddle-node fold) and the
+period-doubling test sign det(M + I) (changes sign when a real multiplier crosses −1).
+:func:`branch_events` locates both on the host.
+"""
+
+from __future__ import annotations
+
+import diffrax
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jaxtyping import Array, Bool, Complex, Float, Int
+
+from ._model import Harmonic, SteadyStateModel
+from ._shooting import sample_orbit, shooting
+from ._steady_state import (
+    _SOLVERS,
+    STATUS_OK,
+    SteadyStateSettings,
+    _status,
+    integrate,
+)
+
+STATUS_STEP_COLLAPSE = 4  # continuation only: Δs fell below ds_min before reaching the end
+
+
+class ContinuationSettings(eqx.Module):
+    """Step control of :func:`continuation` (static: changing one recompiles).
+
+    Attributes:
+        max_points: size of the point buffers; the branch stops when they are full.
+        ds0, ds_min, ds_max: first, smallest and largest arclength step, in the scaled metric
+            (a step of 0.01 moves at most 1 % of the frequency range, or of the states' scale).
+        newton_iterations: corrector iterations per step before the step is rejected.
+        newton_tol: corrector target per state |Φ_i(y₀) − y₀,i| ≤ newton_tol·σ_i + 10·atol, with
+            σ_i the state's scale (below) and atol the integrator's.
+        max_turn: largest angle (rad) between successive tangents of an accepted step.
+        warmup_cycles: periods integrated from equilibrium before shooting the first orbit.
+    """
+
+    max_points: int = eqx.field(static=True, default=400)
+    ds0: float = eqx.field(static=True, default=0.005)
+    ds_min: float = eqx.field(static=True, default=1e-6)
+    ds_max: float = eqx.field(static=True, default=0.02)
+    newton_iterations: int = eqx.field(static=True, default=6)
+    newton_tol: float = eqx.field(static=True, default=1e-9)
+    max_turn: float = eqx.field(static=True, default=0.3)
+    warmup_cycles: int = eqx.field(static=True, default=10)
+
+    def __check_init__(self):
+        if self.max_points < 3:
+            raise ValueError("continuation.max_points must be >= 3")
+        if not (0 < self.ds_min <= self.ds0 <= self.ds_max):
+            raise ValueError("continuation steps need 0 < ds_min <= ds0 <= ds_max")
+        if self.newton_iterations < 2:
+            raise ValueError("continuation.newton_iterations must be >= 2")
+        if not (self.newton_tol > 0 and 0 < self.max_turn < jnp.pi):
+            raise ValueError("continuation.newton_tol must be > 0 and 0 < max_turn < pi")
+
+
+class Branch(eqx.Module):
+    """A traced branch of periodic orbits; buffers of length P = ``max_points``, valid up to
+    ``n_points`` (later entries are NaN / False).
+
+    Attributes:
+        freq_hz: excitation frequency of each point (Hz).
+        arclength: cumulative scaled arclength s (1).
+        y0: orbit state at excitation phase 0.
+        coeffs: complex harmonic coefficients (P, n_out, H+1), as in the sweep results.
+        dfds: fold test function, the frequency component of the unit tangent (Hz per unit s).
+        pd_sign: sign of det(M + I): −1 when an odd number of real multipliers is below −1.
+        multipliers: Floquet multipliers (P, n); floquet_max: largest modulus; stable.
+        newton: corrector iterations per point.
+        valid: the point exists; n_points: how many do.
+        max_strain, liftoff_fraction, out_of_range_fraction: as in :class:`SteadyState`.
+        status: STATUS_OK, or the code of the failure that ended the branch early
+            (STATUS_STEP_COLLAPSE: no step was accepted down to ds_min).
+        reached_end: the branch left the frequency range at its far end.
+    """
+
+    freq_hz: Float[Array, " P"]
+    arclength: Float[Array, " P"]
+    y0: Float[Array, "P n"]
+    coeffs: Complex[Array, "P n_out H1"]
+    dfds: Float[Array, " P"]
+    pd_sign: Float[Array, " P"]
+    multipliers: Complex[Array, "P n"]
+    floquet_max: Float[Array, " P"]
+    stable: Bool[Array, " P"]
+    newton: Int[Array, " P"]
+    valid: Bool[Array, " P"]
+    n_points: Int[Array, ""]
+    max_strain: Float[Array, " P"]
+    liftoff_fraction: Float[Array, " P"]
+    out_of_range_fraction: Float[Array, " P"]
+    status: Int[Array, ""]
+    reached_end: Bool[Array, ""]
+
+
+def period_map(model: SteadyStateModel, accel, aux, settings: SteadyStateSettings, y, f):
+    """Φ(y₀; f): the state after one excitation period from y₀ at phase 0 (phase time, forward
+    mode). Returns (Φ, status)."""
+    drive = Harmonic(f, accel)
+
+    def rhs(tau, yy, args):
+        return model.vector_field(tau / f, yy, drive, aux) / f
+
+    sol = diffrax.diffeqsolve(
+        diffrax.ODETerm(rhs),
+        _SOLVERS[settings.solver](),
+        t0=0.0,
+        t1=1.0,
+        dt0=1.0 / 32.0,
+        y0=y,
+        stepsize_controller=diffrax.PIDController(rtol=settings.rtol, atol=settings.atol),
+        max_steps=settings.max_steps,
+        adjoint=diffrax.ForwardMode(),
+        throw=False,
+    )
+    y_end = sol.ys[-1]
+    return y_end, _status(sol.result, y_end)
+
+
+def continuation(
+    model: SteadyStateModel,
+    accel: Float[Array, ""],
+    f_start: float,
+    f_end: float,
+    settings: SteadyStateSettings | None = None,
+    cont: ContinuationSettings | None = None,
+) -> Branch:
+    """Trace the branch of periodic orbits from ``f_start`` toward ``f_end`` (Hz) at peak base
+    acceleration ``accel`` (m/s²), through folds, unstable parts included (pure JAX, vmappable).
+
+    The first orbit comes from :func:`~jaxseat.engine._shooting.shooting` at ``f_start`` after
+    ``cont.warmup_cycles`` periods from equilibrium; the branch ends when it leaves
+    [min(f_start, f_end), max(f_start, f_end)], fills its buffers or Δs collapses.
+    """
+    settings = SteadyStateSettings() if settings is None else settings
+    cont = ContinuationSettings() if cont is None else cont
+    aux = model.prepare()
+    y_eq = model.initial_state(aux)
+    n = y_eq.shape[0]
+    dt = y_eq.dtype
+    P = cont.max_points
+    f_lo, f_hi = min(f_start, f_end), max(f_start, f_end)
+    sigma_f = f_hi - f_lo
+    sense = 1.0 if f_end >= f_start else -1.0
+    accel = jnp.asarray(accel, dt)
+
+    first = shooting(
+        model,
+        Harmonic(jnp.asarray(f_start, dt), accel),
+        settings=settings,
+        aux=aux,
+        warmup_cycles=cont.warmup_cycles,
+    )
+    y_first = first.y0
+
+    # One solve gives value and Jacobian: jacfwd with the value as aux.
+    def jac_aux(u):
+        def g(uu):
+            y_end, status = period_map(model, accel, aux, settings, uu[:n], uu[n])
+            r = y_end - uu[:n]
+            return r, (r, status)
+
+        jm, (r, status) = jax.jacfwd(g, has_aux=True)(u)
+        return r, jm, status
+
+    def scale(sig):
+        """D: u = D v puts the unknowns in the scaled metric. The states enter as their rms over
+        all n (÷√n), so a model with many states (the seat's 38) does not crowd out f."""
+        return jnp.concatenate([sig * jnp.sqrt(n), jnp.full((1,), sigma_f, dt)])
+
+    def scaled_system(jm, t, sig, pin):
+        """[J̃; t̃ᵀ; pins] in scaled unknowns v and scaled residuals r/σ: all entries O(1)."""
+        d = scale(sig)
+        return jnp.concatenate([jm * d[None, :] / sig[:, None], (t / d)[None, :], pin], axis=0), d
+
+    def tangent(jm, t_prev, sig, pin):
+        """Unit tangent (scaled metric) in the null space of jm, oriented like t_prev (u units)."""
+        a, d = scaled_system(jm, t_prev, sig, pin)
+        rhs = jnp.zeros(a.shape[0], dt).at[n].set(1.0)
+        tv = jnp.linalg.lstsq(a, rhs)[0]
+        tv = tv / jnp.linalg.norm(tv)
+        return d * tv * jnp.sign(jnp.sum(tv * t_prev / d))
+
+    def floquet(jm):
+        mono = jm[:, :n] + jnp.eye(n, dtype=dt)
+        mult = jnp.linalg.eigvals(mono)
+        sign, _ = jnp.linalg.slogdet(mono + jnp.eye(n, dtype=dt))
+        return mult, sign
+
+    def corrector(u_pred, t_k, sig, pin):
+        d = scale(sig)
+        r_tol = cont.newton_tol * sig + 10.0 * settings.atol
+
+        def cond(c):
+            return (c["i"] < cont.newton_iterations) & ~c["done"] & (c["status"] == STATUS_OK)
+
+        def body(c):
+            r, jm, status = jac_aux(c["u"])
+            arc = jnp.sum((t_k / d) * (c["u"] - u_pred) / d)
+            done = jnp.all(jnp.abs(r) <= r_tol) & (jnp.abs(arc) <= 1e-6)
+            a, _ = scaled_system(jm, t_k, sig, pin)
+            rhs = jnp.concatenate([r / sig, arc[None], jnp.zeros(n + 1, dt)])
+            step = d * jnp.linalg.lstsq(a, -rhs)[0]
+            u_new = jnp.where(done, c["u"], c["u"] + step)
+            return dict(i=c["i"] + 1, u=u_new, done=done, status=status, jm=jm)
+
+        init = dict(
+            i=jnp.asarray(0),
+            u=u_pred,
+            done=jnp.asarray(False),
+            status=jnp.asarray(STATUS_OK),
+            jm=jnp.zeros((n, n + 1), dt),
+        )
+        c = jax.lax.while_loop(cond, body, init)
+        ok = c["done"] & (c["status"] == STATUS_OK) & jnp.all(jnp.isfinite(c["u"]))
+        return c["u"], c["jm"], c["i"], ok
+
+    # First point: its Jacobian, tangent toward f_end and the state scale.
+    u0 = jnp.concatenate([y_first, jnp.asarray([f_start], dt)])
+    _, jm0, status0 = jac_aux(u0)
+    # Conserved states (e.g. the Prony states of the elastic variant, never driven: Φ_i ≡ y_i, a
+    # zero row of the Jacobian) make a family of orbits, one per value, and widen the null space
+    # of [M − I, Φ_f] beyond the branch; pin them with rows e_iᵀ (no step in them).
+    inert = jnp.all(jnp.abs(jm0) <= 1e-12, axis=1)
+    pin = jnp.diag(jnp.concatenate([inert, jnp.zeros(1, bool)]).astype(dt))
+    # State scale: each state's largest |y| over the first orbit (phase-0 values can be near zero).
+    m_s = settings.samples_per_cycle
+    period0 = 1.0 / f_start
+    ys0, _, _, _ = integrate(
+        model,
+        Harmonic(jnp.asarray(f_start, dt), accel),
+        y_first,
+        period0,
+        settings,
+        aux,
+        jnp.arange(m_s) * (period0 / m_s),
+    )
+    sig0 = jnp.max(jnp.abs(ys0), axis=0)
+    sig0 = jnp.maximum(sig0, jnp.maximum(1e-8 * jnp.max(sig0), 1e-300))
+    e_f = jnp.zeros(n + 1, dt).at[n].set(sense * sigma_f)
+    t0 = tangent(jm0, e_f, sig0, pin)
+    mult0, pd0 = floquet(jm0)
+    ok0 = (status0 == STATUS_OK) & first.converged & jnp.all(jnp.isfinite(u0))
+
+    nan = jnp.asarray(jnp.nan, dt)
+    bufs = dict(
+        u=jnp.full((P, n + 1), nan).at[0].set(u0),
+        s=jnp.full((P,), nan).at[0].set(0.0),
+        dfds=jnp.full((P,), nan).at[0].set(t0[n]),
+        pd=jnp.full((P,), nan).at[0].set(pd0),
+        mult=jnp.full((P, n), jnp.nan + 0j, mult0.dtype).at[0].set(mult0),
+        newton=jnp.zeros((P,), jnp.int32).at[0].set(first.iterations.astype(jnp.int32)),
+    )
+    carry0 = dict(
+        k=jnp.asarray(1),
+        u=u0,
+        t=t0,
+        ds=jnp.asarray(cont.ds0, dt),
+        s=jnp.asarray(0.0, dt),
+        sig=sig0,
+        done=~ok0,
+        status=jnp.where(ok0, STATUS_OK, jnp.maximum(status0, first.status)),
+        reached=jnp.asarray(False),
+        bufs=bufs,
+    )
+
+    def cond(c):
+        return ~c["done"] & (c["k"] < P)
+
+    def body(c):
+        d = scale(c["sig"])
+        u_pred = c["u"] + c["ds"] * c["t"]
+        u_new, jm, iters, ok = corrector(u_pred, c["t"], c["sig"], pin)
+        t_new = tangent(jm, c["t"], c["sig"], pin)
+        cos_turn = jnp.sum((t_new / d) * (c["t"] / d))
+        ok = ok & (cos_turn >= jnp.cos(cont.max_turn))
+        ds_next = jnp.where(
+            ok, jnp.minimum(jnp.where(iters <= 3, 1.5, 1.0) * c["ds"], cont.ds_max), 0.5 * c["ds"]
+        )
+        collapse = ~ok & (ds_next < cont.ds_min)
+        f_new = u_new[n]
+        out = ok & ((f_new > f_hi) | (f_new < f_lo))
+        reached = out & (sense * (f_new - f_start) > 0)
+        mult, pd = floquet(jm)
+        k = c["k"]
+        b = c["bufs"]
+        s_new = c["s"] + c["ds"]
+
+        def put(buf, val):
+            return jnp.where(ok, buf.at[k].set(val), buf)
+
+        bufs = dict(
+            u=put(b["u"], u_new),
+            s=put(b["s"], s_new),
+            dfds=put(b["dfds"], t_new[n]),
+            pd=put(b["pd"], pd),
+            mult=put(b["mult"], mult),
+            newton=put(b["newton"], iters.astype(jnp.int32)),
+        )
+        sig = jnp.where(ok, jnp.maximum(c["sig"], jnp.abs(u_new[:n])), c["sig"])
+        return dict(
+            k=jnp.where(ok, k + 1, k),
+            u=jnp.where(ok, u_new, c["u"]),
+            t=jnp.where(ok, t_new, c["t"]),
+            ds=jnp.maximum(ds_next, cont.ds_min),
+            s=jnp.where(ok, s_new, c["s"]),
+            sig=sig,
+            done=out | collapse,
+            status=jnp.where(collapse, STATUS_STEP_COLLAPSE, c["status"]),
+            reached=reached,
+            bufs=bufs,
+        )
+
+    c = jax.lax.while_loop(cond, body, carry0)
+    b = c["bufs"]
+    valid = jnp.arange(P) < c["k"]
+    freqs = b["u"][:, n]
+    y0s = b["u"][:, :n]
+
+    def sample(y, f):
+        """Harmonics and strain flags of the orbit through y at phase 0 (real time)."""
+        f_safe = jnp.where(jnp.isfinite(f), f, f_start)
+        y_safe = jnp.where(jnp.all(jnp.isfinite(y)), y, y_eq)
+        return sample_orbit(model, Harmonic(f_safe, accel), y_safe, settings, aux)[:4]
+
+    coeffs, peak, lift, over = jax.vmap(sample)(y0s, freqs)
+    fmax = jnp.max(jnp.abs(b["mult"]), axis=1)
+
+    def mask(x, fill):
+        v = valid.reshape((P,) + (1,) * (x.ndim - 1))
+        return jnp.where(v, x, fill)
+
+    return Branch(
+        freq_hz=mask(freqs, nan),
+        arclength=mask(b["s"], nan),
+        y0=mask(y0s, nan),
+        coeffs=mask(coeffs, jnp.nan),
+        dfds=mask(b["dfds"], nan),
+        pd_sign=mask(b["pd"], nan),
+        multipliers=mask(b["mult"], jnp.nan),
+        floquet_max=mask(fmax, nan),
+        stable=valid & (fmax <= 1.0 + 1e-9),
+        newton=mask(b["newton"], 0),
+        valid=valid,
+        n_points=c["k"],
+        max_strain=mask(peak, nan),
+        liftoff_fraction=mask(lift, nan),
+        out_of_range_fraction=mask(over, nan),
+        status=c["status"],
+        reached_end=c["reached"],
+    )
+
+
+def _hermite_extremum(s0, s1, f0, f1, d0, d1):
+    """Extremum of the cubic Hermite interpolant of f(s) with slopes d0, d1 on [s0, s1]:
+    returns (s*, f(s*)); the slope changes sign inside, so a root exists."""
+    h = s1 - s0
+    # f(x) on x ∈ [0, 1]: f' (per unit x) = a x² + b x + c
+    m0, m1 = d0 * h, d1 * h
+    a = 6 * f0 + 3 * m0 - 6 * f1 + 3 * m1
+    b = -6 * f0 - 4 * m0 + 6 * f1 - 2 * m1
+    c = m0
+    if abs(a) < 1e-14 * (abs(b) + abs(c)):
+        x = -c / b
+    else:
+        disc = max(b * b - 4 * a * c, 0.0)
+        roots = [(-b + sg * np.sqrt(disc)) / (2 * a) for sg in (1.0, -1.0)]
+        inside = [r for r in roots if -1e-9 <= r <= 1 + 1e-9]
+        x = inside[0] if inside else min(roots, key=lambda r: abs(r - 0.5))
+    x = float(np.clip(x, 0.0, 1.0))
+    h00, h10, h01, h11 = 2 * x**3 - 3 * x**2 + 1, x**3 - 2 * x**2 + x, -2 * x**3 + 3 * x**2, x**3 - x**2
+    return s0 + x * h, h00 * f0 + h10 * m0 + h01 * f1 + h11 * m1
+
+
+def branch_events(freq_hz, arclength, dfds, pd_sign, amplitude=None) -> dict:
+    """Folds and period doublings of one traced branch (host-side numpy).
+
+    Args:
+        freq_hz, arclength, dfds, pd_sign: one branch's point arrays (NaN past its end).
+        amplitude: optional per-point amplitude to interpolate at each event.
+
+    Returns a dict with ``folds`` (list of dicts: freq_hz, amplitude, index of the point before),
+    ``period_doublings`` (same layout; frequency interpolated linearly in arclength) and
+    ``hysteresis_hz``: (lowest, highest) fold frequency when there are two or more folds, else None.
+    """
+    f = np.asarray(freq_hz, float)
+    ok = np.isfinite(f)
+    f, s, d, pd = (np.asarray(x, float)[ok] for x in (freq_hz, arclength, dfds, pd_sign))
+    amp = None if amplitude is None else np.asarray(amplitude, float)[ok]
+    folds, doublings = [], []
+    for i in range(len(f) - 1):
+        frac_amp = None
+        if d[i] * d[i + 1] < 0:
+            s_star, f_star = _hermite_extremum(s[i], s[i + 1], f[i], f[i + 1], d[i], d[i + 1])
+            if amp is not None:
+                x = (s_star - s[i]) / (s[i + 1] - s[i])
+                frac_amp = float(amp[i] + x * (amp[i + 1] - amp[i]))
+            folds.append({"freq_hz": float(f_star), "amplitude": frac_amp, "index": i})
+        if pd[i] * pd[i + 1] < 0:
+            # Only a real multiplier through −1 flips sign det(M + I) (complex pairs add |μ + 1|²).
+            x = 0.5
+            doublings.append(
+                {
+                    "freq_hz": float(f[i] + x * (f[i + 1] - f[i])),
+                    "amplitude": None if amp is None else float(amp[i] + x * (amp[i + 1] - amp[i])),
+                    "index": i,
+                }
+            )
+    hyst = None
+    if len(folds) >= 2:
+        fs = [e["freq_hz"] for e in folds]
+        hyst = (min(fs), max(fs))
+    return {"folds": folds, "period_doublings": doublings, "hysteresis_hz": hyst}
