@@ -19,8 +19,9 @@ scipy and of each jaxseat method against that reference are printed (median, 95t
 max, and the points on a different orbit, error > 1e-2).
 
 Also printed: right-hand-side evaluations per steady state (Tsit5 and RK45 make 6 new stage
-evaluations per attempted step, FSAL; shooting additionally pushes n tangent directions through
-every Newton period and the final monodromy, counted as one RHS evaluation each), compile time
+evaluations per attempted step, FSAL; shooting additionally pushes n tangent directions through the
+solves counted by ``PeriodicOrbit.tangent_steps``, each direction counted as one RHS evaluation per
+stage, see ``shooting_counts.py``; the tangent steps come from a separate, untimed pass), compile time
 (ahead-of-time lower + compile), XLA's memory analysis of the compiled batch and the process
 peak RSS, and the cost for 1, 10, 100, 1000 and 10⁴ points (strided subsets of the grid), plotted
 to ``results/benchmarks/scaling[_viscoelastic].png``.
@@ -55,10 +56,10 @@ from jaxseat.engine._steady_state import integrate  # noqa: E402
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 from foam_block_sweep import NumpyFoamBlock, check_rhs, harmonics_np, scipy_steady_state  # noqa: E402
+from shooting_counts import STAGES, rhs_evaluations, tangent_steps_returned  # noqa: E402
 
 G = 9.81
 DAMPING = 10.0
-STAGES = 6  # new RHS evaluations per attempted Tsit5 / RK45 step (FSAL)
 TARGET_RATIO = 100.0
 TARGET_RHS = 10.0
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -124,7 +125,7 @@ def run_chunked(fn, args_of, idx: np.ndarray, chunk: int, order: str, f_all: np.
 
 
 def steps_per_period(models, accels, freqs, y0, settings):
-    """Solver steps of one period started on each orbit (the cost of every Newton period)."""
+    """Solver steps of one period started on each orbit (to express step counts in periods)."""
 
     def one(m, a, f, y):
         _, _, _, steps = integrate(m, jaxseat.Harmonic(f, a), y, 1.0 / f, settings)
@@ -297,29 +298,42 @@ def main(argv=None) -> int:
     idx_s, sh = outs["shooting"]
     idx_t, tr = outs["transient"]
     ok = sh.status == 0
+    # Untimed counting pass: the same shooting solves, returning PeriodicOrbit.tangent_steps too.
+    with tangent_steps_returned():
+        _, _, (sh_c, tangent_steps), _ = run_chunked(
+            make_point(st, "shooting"), subset_args, idx_s, args.chunk, args.order, f_all, 1
+        )
+    same_steps = int(np.sum(sh_c.steps == sh.steps))
     per = steps_per_period(*subset_args(idx_s), jnp.asarray(sh.y_end), st)
-    tangent_steps = (sh.windows + 1) * per  # Newton periods (incl. the converged check) + monodromy
-    rhs_sh = STAGES * sh.steps
-    rhs_sh_eq = STAGES * (sh.steps + n_state * tangent_steps)
+    rhs_sh, rhs_sh_eq = rhs_evaluations(sh.steps, tangent_steps, n_state)
     rhs_tr = STAGES * tr.steps
     common = np.isin(idx_s, idx_t)
     print(
-        "\n-- right-hand-side evaluations per steady state (Tsit5: 6 per attempted step) --\n"
+        f"\n-- right-hand-side evaluations per steady state (Tsit5: {STAGES} per attempted step; "
+        "a tangent direction counts as one RHS evaluation per stage) --\n"
         f"transient: {np.mean(rhs_tr):.0f} (steps {np.mean(tr.steps):.0f}, "
         f"windows {np.mean(tr.windows):.2f})\n"
-        f"shooting primal: {np.mean(rhs_sh[ok]):.0f} (steps {np.mean(sh.steps[ok]):.0f}, Newton iterations "
-        f"{np.mean(sh.windows[ok]):.2f}, {np.mean(per[ok]):.0f} steps per period)\n"
+        f"shooting primal: {np.mean(rhs_sh[ok]):.0f} (steps {np.mean(sh.steps[ok]):.0f} = "
+        f"{np.mean(sh.steps[ok] / per[ok]):.2f} periods of the orbit, {np.mean(per[ok]):.0f} steps per "
+        f"period; iterations {np.mean(sh.windows[ok]):.2f}, max {int(np.max(sh.windows))})\n"
+        f"shooting tangent-carrying steps: {np.mean(tangent_steps[ok]):.0f} "
+        f"({np.mean(tangent_steps[ok] / per[ok]):.2f} periods) x {n_state} directions\n"
         f"shooting incl. {n_state} tangent directions: {np.mean(rhs_sh_eq[ok]):.0f}\n"
+        f"(counting pass: steps equal to the timed run's at {same_steps}/{len(idx_s)} points)\n"
         f"ratio transient/shooting on the {int(common.sum())} common points: primal "
-        f"{np.mean(rhs_tr) / np.mean(rhs_sh[common]):.1f}x, RHS-equivalent "
+        f"{np.mean(rhs_tr) / np.mean(rhs_sh[common]):.1f}x, incl. tangents "
         f"{np.mean(rhs_tr) / np.mean(rhs_sh_eq[common]):.1f}x (target >= {TARGET_RHS:.0f}x)"
     )
     result["rhs"] = dict(
         transient=float(np.mean(rhs_tr)),
         shooting_primal=float(np.mean(rhs_sh[common])),
         shooting_equivalent=float(np.mean(rhs_sh_eq[common])),
+        shooting_steps=float(np.mean(sh.steps[common])),
+        shooting_tangent_steps=float(np.mean(tangent_steps[common])),
+        steps_per_period=float(np.mean(per[common])),
         ratio_primal=float(np.mean(rhs_tr) / np.mean(rhs_sh[common])),
         ratio_equivalent=float(np.mean(rhs_tr) / np.mean(rhs_sh_eq[common])),
+        counting_pass_same_steps=same_steps,
     )
 
     # ---- scipy on a strided subset, and accuracy against a tight reference ------------------------
@@ -385,6 +399,13 @@ def main(argv=None) -> int:
             f"{'met' if ratio >= TARGET_RATIO else 'NOT met'})"
         )
     print(f"scipy              {sp_rate:9.2f} steady states/s (extrapolated from {len(sub)} points)")
+    r = result["rhs"]
+    print(
+        f"RHS evaluations transient/shooting: primal {r['ratio_primal']:.1f}x, incl. tangents "
+        f"{r['ratio_equivalent']:.1f}x (target >= {TARGET_RHS:.0f}x: primal "
+        f"{'met' if r['ratio_primal'] >= TARGET_RHS else 'NOT met'}, incl. tangents "
+        f"{'met' if r['ratio_equivalent'] >= TARGET_RHS else 'NOT met'})"
+    )
     print(f"peak RSS {result['peak_rss_mb']:.0f} MB")
 
     # ---- scaling 1 .. 10^4 ------------------------------------------------------------------------

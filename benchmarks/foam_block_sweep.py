@@ -49,6 +49,8 @@ import numpy as np  # noqa: E402
 import scipy  # noqa: E402
 from scipy.integrate import solve_ivp  # noqa: E402
 from scipy.optimize import brentq  # noqa: E402
+from shooting_counts import STAGES as TSIT5_STAGES  # noqa: E402
+from shooting_counts import rhs_evaluations, tangent_steps_returned  # noqa: E402
 
 import jaxseat  # noqa: E402
 
@@ -332,6 +334,28 @@ def main(argv=None) -> int:
         f"status ok: {int((status == 0).sum())}/{n_points}, converged: {int(conv.sum())}/{n_points}, "
         f"windows: mean {windows.mean():.2f}, max {int(windows.max())}"
     )
+    n_state = y_end_jax.shape[-1]
+    if args.method == "shooting":
+        # Untimed counting pass: the same sweeps, returning PeriodicOrbit.tangent_steps too.
+        with tangent_steps_returned():
+            count = jax.jit(
+                lambda ms, a_s: jax.vmap(
+                    lambda m, a: jaxseat.sweep(m, a, freqs, st, "both", method="shooting")
+                )(ms, a_s)
+            )
+            out_c, tangent = jax.block_until_ready(count(models, accels))
+        tangent = np.asarray(tangent)
+        same_steps = int(np.sum(np.asarray(out_c.steps) == steps))
+    else:
+        tangent, same_steps = np.zeros_like(steps), steps.size
+    rhs_primal, rhs_tangents = rhs_evaluations(steps, tangent, n_state)
+    if args.solver in ("tsit5", "dopri5"):
+        print(
+            f"RHS evaluations per steady state ({TSIT5_STAGES} per attempted step, a tangent direction "
+            f"= one per stage): primal {rhs_primal.mean():.0f}, incl. {n_state} tangent directions "
+            f"{rhs_tangents.mean():.0f} (tangent-carrying steps {tangent.mean():.0f} per steady state; "
+            f"counting pass: steps equal at {same_steps}/{steps.size} points)"
+        )
     for b, d, i in np.argwhere(~conv)[:5]:
         print(
             f"  not converged in {windows[b, d, i]} windows: {CASES[b][0]} kg @ {CASES[b][1]} g, "
@@ -358,6 +382,10 @@ def main(argv=None) -> int:
         jax_steps=int(steps.sum()),
         jax_status_ok=int((status == 0).sum()),
         jax_converged=int(conv.sum()),
+        method=args.method,
+        jax_tangent_steps=int(tangent.sum()),
+        rhs_primal_per_point=float(rhs_primal.mean()),
+        rhs_with_tangents_per_point=float(rhs_tangents.mean()),
     )
     rc = 0 if np.all(status == 0) else 1
 

@@ -66,6 +66,8 @@ from scipy.integrate import solve_ivp  # noqa: E402
 import jaxseat  # noqa: E402
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tests"))
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+from shooting_counts import rhs_evaluations, tangent_steps_returned  # noqa: E402
 from test_seat_scipy import NumpySeat  # noqa: E402
 
 G = 9.81  # m/s², MODEL.md §1
@@ -160,9 +162,21 @@ def check_rhs(model, aux, ns: NumpySeat, rng, n: int = 8) -> float:
     return worst
 
 
+def level_sweeps(st, method):
+    """jit of all levels as one vmapped batch of upward continuation sweeps (traced afresh)."""
+    return jax.jit(lambda m, a, f: jax.vmap(lambda aa: jaxseat.sweep(m, aa, f, st, "up", method=method))(a))
+
+
+def tangent_steps(model, accels, freqs, st):
+    """Untimed counting pass of the shooting sweeps: PeriodicOrbit.tangent_steps, (level, freq)."""
+    with tangent_steps_returned():
+        out, tangent = jax.block_until_ready(level_sweeps(st, "shooting")(model, accels, freqs))
+    return np.asarray(out.steps)[:, 0], np.asarray(tangent)[:, 0]
+
+
 def jaxseat_sweeps(model, accels, freqs, st, method, repeats):
     """All levels as one vmapped batch of continuation sweeps: (compile s, times, CPU times, out)."""
-    fn = jax.jit(lambda m, a, f: jax.vmap(lambda aa: jaxseat.sweep(m, aa, f, st, "up", method=method))(a))
+    fn = level_sweeps(st, method)
     t0 = time.perf_counter()
     compiled = fn.lower(model, accels, freqs).compile()
     compile_s = time.perf_counter() - t0
@@ -208,6 +222,11 @@ def main(argv=None) -> int:
         "--methods", default="transient,shooting", help="jaxseat steady-state methods, comma-separated"
     )
     p.add_argument("--repeats", type=int, default=None, help="timed runs of the compiled sweep (default 2)")
+    p.add_argument(
+        "--no-tangent-count",
+        action="store_true",
+        help="skip the untimed counting pass of shooting's tangent-carrying steps (one more compile + run)",
+    )
     p.add_argument("--json", metavar="PATH", help="also write the numbers to PATH as JSON")
     args = p.parse_args(argv)
     quick = args.quick
@@ -286,6 +305,19 @@ def main(argv=None) -> int:
             f"{STAGES['RK45'] * steps.mean():.0f} primal RHS evaluations; "
             f"{1e6 * t_best / steps.sum():.1f} us per step)"
         )
+        tangent = np.zeros_like(steps)
+        if method == "shooting" and not args.no_tangent_count:
+            steps_c, tangent = tangent_steps(model, jnp.asarray(accels_np), freqs, st)
+            same = int((steps_c == steps).sum())
+            print(f"counting pass: steps equal to the timed run's at {same}/{n_pts} points")
+        rhs_primal, rhs_tangents = rhs_evaluations(steps, tangent, n_state)
+        if method == "shooting":
+            print(
+                f"tangent-carrying steps {int(tangent.sum())} ({tangent.mean():.0f} per steady state) x "
+                f"{n_state} directions: {rhs_tangents.mean():.0f} RHS evaluations per steady state incl. "
+                f"tangents (a direction = one evaluation per stage)"
+                + (" [NOT counted: --no-tangent-count]" if args.no_tangent_count else "")
+            )
         for L, g in enumerate(levels):
             if not conv[L].all():
                 print(f"  {g} g: not converged at {freqs_np[~conv[L]].tolist()} Hz")
@@ -300,6 +332,9 @@ def main(argv=None) -> int:
             cpu_s=cpus,
             rate=rate,
             steps=int(steps.sum()),
+            tangent_steps=int(tangent.sum()),
+            rhs_primal_per_point=float(rhs_primal.mean()),
+            rhs_with_tangents_per_point=float(rhs_tangents.mean()),
             converged=int(conv.sum()),
             status_ok=int((status == 0).sum()),
         )
@@ -310,10 +345,13 @@ def main(argv=None) -> int:
         a_s = np.abs(res["shooting"].coeffs[:, :, list(HIP), 1])
         d = np.nanmax(np.abs(a_s - a_t) / np.abs(a_t), axis=-1)
         ok = res["transient"].converged
+        rhs_t = result["transient"]["rhs_primal_per_point"]
+        rhs_p = result["shooting"]["rhs_primal_per_point"]
+        rhs_w = result["shooting"]["rhs_with_tangents_per_point"]
         print(
             f"\nshooting vs transient |X_1| hip: max rel diff {np.nanmax(d[ok]):.1e} where the transient "
-            f"converged ({int(ok.sum())} points), {np.nanmax(d):.1e} over all; RHS ratio (primal steps) "
-            f"transient/shooting {res['transient'].steps.sum() / res['shooting'].steps.sum():.1f}x"
+            f"converged ({int(ok.sum())} points), {np.nanmax(d):.1e} over all; RHS ratio transient/shooting: "
+            f"primal {rhs_t / rhs_p:.1f}x, incl. tangents {rhs_t / rhs_w:.1f}x"
         )
         result["shooting_vs_transient_max_rel"] = float(np.nanmax(d[ok]))
     ref_method = "transient" if "transient" in res else methods[0]

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import time
+import warnings
 from pathlib import Path
 
 import equinox as eqx
@@ -251,4 +252,16 @@ def branch_dataset(
             }
         )
     ds.attrs["folds"] = json.dumps(summary)
+    short = [b for b in range(n_branch) if not flat["reached_end"][b]]
+    if short:
+        b = short[0]
+        at = ", ".join(f"{k}={grid[k][i]}" for k, i in flat_coords[b].items()) or "the branch"
+        last = np.nanmax(flat["freq_hz"][b]) if np.isfinite(flat["freq_hz"][b]).any() else float("nan")
+        warnings.warn(
+            f"{len(short)} of {n_branch} branch(es) stopped before sweep.freq_hz's last value ({at}: "
+            f"status {int(flat['status'][b])}, {int(flat['n_points'][b])} points, up to {last:.4g} Hz). "
+            "Raise continuation.max_points or continuation.ds_max (buffers full), or lower "
+            "continuation.ds_min / loosen steady_state tolerances (status 4: step collapse).",
+            stacklevel=3,
+        )
     return ds

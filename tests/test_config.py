@@ -1,6 +1,8 @@
 """Config validation: every bad input raises a ConfigError naming the key."""
 
 import copy
+import tomllib
+from pathlib import Path
 
 import pytest
 
@@ -120,3 +122,14 @@ def test_strain_max_beyond_monotone_range_is_rejected():
     cfg["analysis"] = {"kind": "equilibrium"}
     with pytest.raises(ConfigError, match=r"foam\.strain_max = 0\.8.*stops rising"):
         jaxseat.run(cfg)
+
+
+EXAMPLES = sorted(str(p) for p in (Path(__file__).parents[1] / "configs" / "examples").glob("*.toml"))
+
+
+@pytest.mark.parametrize("path", EXAMPLES)
+def test_every_example_config_validates(path):
+    """The shipped examples stay valid as the schema grows, and round-trip through their TOML."""
+    spec = load_config(path)
+    again = load_config(tomllib.loads(spec.toml()))
+    assert again.raw == spec.raw

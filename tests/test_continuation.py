@@ -174,3 +174,20 @@ def test_continuation_config_resolves_to_shooting():
     )
     assert spec.method == "shooting" and spec.continuation["max_points"] == 400
     assert "continuation" in jaxseat.load_config(spec.raw).raw
+
+
+def test_branch_that_stops_early_is_flagged_and_warns():
+    """Full buffers end a branch before the last frequency: reached_end is False, the points
+    found are kept, and a warning names the keys to raise."""
+    cfg = {
+        "model": "foam_block",
+        "foam_block": {"mass": 2.5, "damping": 10.0},
+        "excitation": {"accel_g": 0.05},
+        "sweep": {"freq_hz": [2.0, 4.0], "direction": "continuation", "harmonics": 1},
+        "continuation": {"max_points": 5},
+        "run": {"progress": False},
+    }
+    with pytest.warns(UserWarning, match="continuation.max_points"):
+        ds = jaxseat.run(cfg)
+    assert int(ds["n_points"]) == 5 and not bool(ds["reached_end"])
+    assert np.all(np.isfinite(ds["freq_hz"].values)) and float(ds["freq_hz"].max()) < 4.0

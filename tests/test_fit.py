@@ -161,6 +161,7 @@ def test_foam_block_recovers_damping_and_stiffness_scale():
     assert len(res.optimum.loss_starts) == 2 and res.n_failed == 0
 
 
+@pytest.mark.slow  # 120-135 s on 2 cores: outside the 10-minute default suite (pytest -m slow)
 def test_seat_recovers_element_damping():
     """Seat (elastic foam + dampers), synthetic H-point FRF (hip_x and hip_z, harmonic 1, four
     frequencies) at 0.005 g made by jaxseat.simulate at c = 40 N s/m per element, 1 % noise;

@@ -123,3 +123,22 @@ def test_seat_shooting_matches_long_transient_and_baumgarte_multipliers():
     sh, tr = np.abs(np.asarray(orbit.coeffs[:, 1:])), np.abs(np.asarray(ref.coeffs[:, 1:]))
     assert np.max(np.abs(sh - tr) / tr[:, :1]) < 1e-6
     assert int(orbit.steps) * 10 < int(ref.steps)
+
+
+def test_shooting_sweeps_jump_where_transient_sweeps_do():
+    """2.5 kg, c = 10 N s/m, 0.2 g, up and down over 3.0–3.4 Hz (two stable orbits between the
+    folds at 3.096 and 3.263 Hz): past each fold the secant iteration from the previous orbit
+    fails or finds the unstable orbit, the retry after a transient lands on the stable branch,
+    and the amplitudes equal the transient method's in both directions within 1e-4 (its own
+    convergence tolerance is 1e-6 here); every point is converged and stable."""
+    freqs = jnp.round(jnp.arange(3.0, 3.41, 0.05), 10)
+    model = jaxseat.FoamBlock(2.5, 10.0)
+    st = jaxseat.SteadyStateSettings(harmonics=2, rtol=1e-9, atol=1e-11, tol=1e-6, max_windows=40)
+    accel = jnp.asarray(0.2 * 9.81)
+    sh = jax.jit(lambda: jaxseat.sweep(model, accel, freqs, st, "both", method="shooting"))()
+    tr = jax.jit(lambda: jaxseat.sweep(model, accel, freqs, st, "both"))()
+    a, b = np.abs(np.asarray(sh.coeffs[:, :, 0, 1])), np.abs(np.asarray(tr.coeffs[:, :, 0, 1]))
+    assert bool(sh.converged.all()) and bool((np.asarray(sh.floquet_max) <= 1 + 1e-9).all())
+    assert np.max(np.abs(a - b) / b) < 1e-4
+    # The two directions differ inside the hysteresis range (3.1–3.25 Hz), so the test has teeth.
+    assert np.max(np.abs(a[0] - a[1]) / a[0]) > 0.1

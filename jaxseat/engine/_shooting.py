@@ -28,6 +28,7 @@ monodromy is always taken with forward mode; the other solves use ``settings.adj
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import equinox as eqx
 import jax
@@ -58,9 +59,13 @@ class PeriodicOrbit(eqx.Module):
         floquet_max: largest multiplier modulus; stable: no multiplier outside the unit circle
             (floquet_max ≤ 1 + 1e-9: neutral multipliers of inert states count as stable).
         status: STATUS_* of the last solve.
-        steps: solver steps (accepted + rejected) of all solves: warm-up, one period per Newton
-            iteration (each carrying n tangent directions for the monodromy), the final
-            monodromy, the implicit-function step and the sampled period.
+        steps: solver steps (accepted + rejected) of all solves: warm-up, one period per
+            iteration (with "newton" each carries n tangent directions for the monodromy; with
+            "broyden" only the first does), the final monodromy, the implicit-function step and
+            the sampled period.
+        tangent_steps: the part of ``steps`` whose solves carry the n monodromy tangents
+            (RHS work ≈ stages × (steps + n·tangent_steps)).
+        monodromy: ∂Φ_T/∂y₀ at the converged orbit (no parameter tangents).
     """
 
     coeffs: Complex[Array, "n_out H1"]
@@ -76,6 +81,8 @@ class PeriodicOrbit(eqx.Module):
     stable: Bool[Array, ""]
     status: Int[Array, ""]
     steps: Int[Array, ""]
+    tangent_steps: Int[Array, ""]
+    monodromy: Float[Array, "n n"]
 
 
 def sample_orbit(model: SteadyStateModel, drive: Harmonic, y0, settings: SteadyStateSettings, aux):
@@ -111,18 +118,36 @@ def shooting(
     settings: SteadyStateSettings | None = None,
     aux=None,
     warmup_cycles: int = 5,
-    max_iterations: int = 12,
+    max_iterations: int | None = None,
     tol: float = 1e-10,
+    update: str = "broyden",
+    monodromy0: Float[Array, "n n"] | None = None,
+    warmup=None,
+    retry_cycles: int = 0,
 ) -> PeriodicOrbit:
     """Periodic orbit of ``model`` under ``drive`` by Newton shooting (pure JAX, vmappable).
 
     Args:
-        y0: start (default: equilibrium), first integrated for ``warmup_cycles`` periods.
+        y0: start (default: equilibrium), first integrated for ``warmup_cycles`` periods (or
+            ``warmup`` periods, a traced count, when given).
         settings: integrator tolerances, harmonics and samples per cycle (``SteadyStateSettings``).
-        max_iterations: Newton iterations at most; tol: relative residual target.
+        max_iterations: iterations at most (default 12 for "newton", 30 for "broyden").
+        tol: target |Φ_T(y₀) − y₀| ≤ tol·(1 + |y₀|).
+        update: "newton" takes the monodromy matrix by ``jax.jacfwd`` (n tangent directions
+            through the solve) at every iterate; "broyden" (default) takes it once at the start
+            (or uses ``monodromy0``, e.g. the previous orbit of a continuation sweep) and then
+            makes rank-one secant updates from plain period solves. Either way the monodromy is
+            taken afresh at the converged orbit, for the multipliers and the derivatives.
+        retry_cycles: if > 0 and the result did not converge or is unstable, start once more
+            from ``y0`` after this many periods of transient (with a fresh monodromy): a sweep
+            that passes a fold then lands on the stable branch, as the physical sweep does.
 
     Differentiable in the model's parameters by the implicit function theorem (module docstring).
     """
+    if update not in ("newton", "broyden"):
+        raise ValueError(f"shooting update = {update!r}; choose 'newton' or 'broyden'")
+    if max_iterations is None:
+        max_iterations = 12 if update == "newton" else 30
     settings = SteadyStateSettings() if settings is None else settings
     aux = model.prepare() if aux is None else aux
     y_eq = model.initial_state(aux)
@@ -131,35 +156,121 @@ def shooting(
     model_c, drive_c, aux_c, y = jax.lax.stop_gradient((model, drive, aux, y))
     period_c = 1.0 / drive_c.freq_hz
     fwd = _forward(settings)
-    _, y, status0, steps0 = integrate(model_c, drive_c, y, warmup_cycles * period_c, settings, aux_c)
+    eye = jnp.eye(y.shape[0], dtype=y.dtype)
 
     def flow(v):
         """Φ_T(v), with (Φ_T(v), status, steps) as jacfwd's aux: one solve gives all."""
         _, v_end, status, steps = integrate(model_c, drive_c, v, period_c, fwd, aux_c)
         return v_end, (v_end, status, steps)
 
+    def small(r, v):
+        return jnp.linalg.norm(r) <= tol * (1.0 + jnp.linalg.norm(v))
+
     def cond(c):
         return (c["i"] < max_iterations) & ~c["done"] & (c["status"] == STATUS_OK)
 
-    def body(c):
+    def newton_body(c):
         mono, (v_end, status, steps) = jax.jacfwd(flow, has_aux=True)(c["y"])
         r = v_end - c["y"]
         # Least-squares Newton step: a neutral direction (multiplier 1, e.g. the inert Prony
         # states of the elastic variant) has no residual and gets no step.
-        step = jnp.linalg.lstsq(mono - jnp.eye(r.shape[0]), -r)[0]
-        done = jnp.linalg.norm(r) <= tol * (1.0 + jnp.linalg.norm(c["y"]))
+        step = jnp.linalg.lstsq(mono - eye, -r)[0]
+        done = small(r, c["y"])
         y_new = jnp.where(done, c["y"], c["y"] + step)
-        return dict(i=c["i"] + 1, y=y_new, done=done, status=status, steps=c["steps"] + steps)
+        return dict(c, i=c["i"] + 1, y=y_new, done=done, status=status, steps=c["steps"] + steps)
 
-    init = dict(i=jnp.asarray(0), y=y, done=jnp.asarray(False), status=status0, steps=steps0)
-    c = jax.lax.while_loop(cond, body, init)
-    y_star = c["y"]
-    mono, (_, _, steps_m) = jax.jacfwd(flow, has_aux=True)(y_star)
+    def broyden_body(c):
+        # Secant (Broyden) step with the least-squares solve of the current Jacobian estimate.
+        step = jnp.linalg.lstsq(c["b"], -c["r"])[0]
+        y_new = c["y"] + step
+        _, (v_end, status, steps) = flow(y_new)
+        r_new = v_end - y_new
+        den = jnp.maximum(step @ step, 1e-300)
+        b = c["b"] + jnp.outer(r_new - c["r"] - c["b"] @ step, step) / den
+        done = small(r_new, y_new)
+        return dict(
+            c, i=c["i"] + 1, y=y_new, r=r_new, b=b, done=done, status=status, steps=c["steps"] + steps
+        )
+
+    def attempt(y_start, n_warm, mono_start):
+        """Warm up for n_warm periods, iterate (Broyden from mono_start), take the monodromy at
+        the result. Returns its state, monodromy, iterations, steps, tangent steps, good."""
+        _, y_w, status_w, steps_w = integrate(model_c, drive_c, y_start, n_warm * period_c, settings, aux_c)
+        if update == "newton":
+            init = dict(i=jnp.asarray(0), y=y_w, done=jnp.asarray(False), status=status_w, steps=steps_w)
+            c = jax.lax.while_loop(cond, newton_body, init)
+            tangent = c["steps"] - steps_w
+        else:
+            _, (v0, st0, steps_0) = flow(y_w)
+            r0 = v0 - y_w
+            init = dict(
+                i=jnp.asarray(0),
+                y=y_w,
+                r=r0,
+                b=mono_start - eye,
+                done=small(r0, y_w),
+                status=jnp.maximum(status_w, st0),
+                steps=steps_w + steps_0,
+            )
+            c = jax.lax.while_loop(cond, broyden_body, init)
+            tangent = jnp.zeros_like(c["steps"])
+        mono, (_, _, steps_m) = jax.jacfwd(flow, has_aux=True)(c["y"])
+        fmax = jnp.max(jnp.abs(jnp.linalg.eigvals(mono)))
+        good = c["done"] & (c["status"] == STATUS_OK) & jnp.all(jnp.isfinite(c["y"]))
+        return dict(
+            y=c["y"],
+            mono=mono,
+            i=c["i"],
+            steps=c["steps"] + steps_m,
+            tangent=tangent + steps_m,
+            good=good & (fmax <= 1.0 + 1e-9),
+        )
+
+    n_warm = warmup_cycles if warmup is None else jax.lax.stop_gradient(warmup)
+    if monodromy0 is not None:
+        mono_init, steps_init = jax.lax.stop_gradient(monodromy0), jnp.asarray(0)
+    elif update == "broyden":
+        mono_init, (_, _, steps_init) = jax.jacfwd(flow, has_aux=True)(y)
+    else:
+        mono_init, steps_init = eye, jnp.asarray(0)
+
+    # Attempt 0 from y after n_warm periods; if it fails or lands on an unstable orbit and
+    # retry_cycles > 0, attempt 1 after retry_cycles periods of transient, which settle on a
+    # stable orbit (e.g. after a sweep's jump past a fold), from the last monodromy. One traced
+    # attempt serves both (half the compile of two copies).
+    def try_again(c):
+        first = c["tries"] == 0
+        warm = jnp.where(first, n_warm, retry_cycles)
+        m_start = jnp.where(first | ~jnp.all(jnp.isfinite(c["mono"])), mono_init, c["mono"])
+        r = attempt(y, warm, m_start)
+        return dict(
+            r,
+            i=c["i"] + r["i"],
+            steps=c["steps"] + r["steps"],
+            tangent=c["tangent"] + r["tangent"],
+            tries=c["tries"] + 1,
+        )
+
+    n_tries = 2 if retry_cycles > 0 else 1
+    res = jax.lax.while_loop(
+        lambda c: (c["tries"] == 0) | (~c["good"] & (c["tries"] < n_tries)),
+        try_again,
+        dict(
+            y=y,
+            mono=mono_init,
+            i=jnp.asarray(0),
+            steps=steps_init,
+            tangent=steps_init,
+            good=jnp.asarray(False),
+            tries=jnp.asarray(0),
+        ),
+    )
+    y_star, mono = res["y"], res["mono"]
     mult = jnp.linalg.eigvals(mono)
     # Implicit-function step: Φ_T with the live parameters, the Jacobian frozen at y*.
     period = 1.0 / drive.freq_hz
     _, v_end, _, steps_p = integrate(model, drive, y_star, period, settings, aux)
-    y_orbit = y_star + jnp.linalg.lstsq(mono - jnp.eye(y_star.shape[0]), y_star - v_end)[0]
+    y_orbit = y_star + jnp.linalg.lstsq(mono - eye, y_star - v_end)[0]
     coeffs, peak, lift, over, y_end, status, steps_o = sample_orbit(model, drive, y_orbit, settings, aux)
     residual = jax.lax.stop_gradient(jnp.linalg.norm(y_end - y_orbit))
     ok = status == STATUS_OK
@@ -171,23 +282,21 @@ def shooting(
         liftoff_fraction=lift,
         out_of_range_fraction=over,
         residual=residual,
-        iterations=c["i"],
+        iterations=res["i"],
         converged=ok & (residual <= 10 * tol * (1.0 + jnp.linalg.norm(y_star))),
         multipliers=mult,
         floquet_max=fmax,
         stable=fmax <= 1.0 + 1e-9,
         status=status,
-        steps=c["steps"] + steps_m + steps_p + steps_o,
+        steps=res["steps"] + steps_p + steps_o,
+        tangent_steps=res["tangent"],
+        monodromy=mono,
     )
 
 
-def shooting_steady_state(
-    model: SteadyStateModel, drive: Harmonic, y0, settings: SteadyStateSettings, aux, continuing=False
-) -> SteadyState:
-    """:func:`shooting` in the engine's :class:`SteadyState` layout (``windows`` = Newton
-    iterations, ``steps`` = solver steps of every solve). Warms up for two periods."""
-    del continuing  # the warm-up below is already short
-    orbit = shooting(model, drive, y0, settings, aux, warmup_cycles=2)
+def orbit_steady_state(orbit: PeriodicOrbit) -> SteadyState:
+    """A :class:`PeriodicOrbit` in the engine's :class:`SteadyState` layout (``windows`` = Newton
+    iterations, ``steps`` = solver steps of every solve, ``y_end`` = the orbit's phase-0 state)."""
     ok = (orbit.status == STATUS_OK) & jnp.all(jnp.isfinite(orbit.y0))
     nan = jnp.asarray(jnp.nan, orbit.y0.dtype)
     return SteadyState(
@@ -202,3 +311,48 @@ def shooting_steady_state(
         out_of_range_fraction=jnp.where(ok, orbit.out_of_range_fraction, nan),
         floquet_max=jnp.where(ok, orbit.floquet_max, nan),
     )
+
+
+def shooting_steady_state(
+    model: SteadyStateModel, drive: Harmonic, y0, settings: SteadyStateSettings, aux, continuing=False
+) -> SteadyState:
+    """:func:`shooting` as a drop-in for :func:`~jaxseat.engine._steady_state.steady_state`:
+    two warm-up periods, none when ``continuing`` (the start is the previous orbit); a failed or
+    unstable result is retried after ``ceil(settings.transient_cycles)`` periods of transient."""
+    warm = jnp.where(continuing, 0, 2)
+    retry = math.ceil(settings.transient_cycles)
+    return orbit_steady_state(shooting(model, drive, y0, settings, aux, warmup=warm, retry_cycles=retry))
+
+
+def shooting_sweep(model: SteadyStateModel, accel, freqs, settings: SteadyStateSettings, aux, report=None):
+    """Continuation sweep over ``freqs`` (in the given order) by shooting: each orbit starts from
+    the previous one and its Broyden iteration from the previous monodromy matrix, so after the
+    first frequency no iteration takes tangents (only the monodromy at each converged orbit).
+    Where that fails or lands on an unstable orbit (past a fold), the point starts again after
+    ``ceil(settings.transient_cycles)`` periods of transient and lands on the stable branch.
+    ``report(i)``, if given, is called (inside the trace) at step i. Returns stacked SteadyStates."""
+    y_eq = model.initial_state(aux)
+    retry = math.ceil(settings.transient_cycles)
+    first = shooting(
+        model, Harmonic(freqs[0], accel), y_eq, settings, aux, warmup_cycles=2, retry_cycles=retry
+    )
+
+    def step(carry, xs):
+        y, mono = carry
+        f, i = xs
+        if report is not None:
+            report(i)
+        orbit = shooting(
+            model, Harmonic(f, accel), y, settings, aux, warmup_cycles=0, monodromy0=mono, retry_cycles=retry
+        )
+        ok = (orbit.status == STATUS_OK) & orbit.converged
+        # A failed point restarts the next one from equilibrium (with the last good Jacobian).
+        carry = (jnp.where(ok, orbit.y0, y_eq), jnp.where(ok, orbit.monodromy, mono))
+        return carry, orbit_steady_state(orbit)
+
+    ok0 = (first.status == STATUS_OK) & first.converged
+    carry0 = (jnp.where(ok0, first.y0, y_eq), first.monodromy)
+    idx = jnp.arange(1, freqs.shape[0])
+    _, rest = jax.lax.scan(step, carry0, (freqs[1:], idx))
+    head = orbit_steady_state(first)
+    return jax.tree.map(lambda a, b: jnp.concatenate([a[None], b]), head, rest)

@@ -56,6 +56,16 @@ def direction_labels(direction: str) -> tuple[str, ...]:
 
 
 def _continuation(model, accel, freqs, settings, aux, progress=False, method="transient") -> SteadyState:
+    if method == "shooting":
+        from ._shooting import shooting_sweep
+
+        def report(i):
+            if progress:
+                jax.debug.callback(_report, i)
+
+        if progress:
+            jax.debug.callback(_report, 0)
+        return shooting_sweep(model, accel, freqs, settings, aux, report)
     solve = _solver(method)
     y_eq = model.initial_state(aux)
 
