@@ -14,7 +14,8 @@ TIGHT = dict(harmonics=3, rtol=1e-11, atol=1e-13)
 
 def test_shooting_matches_long_transient_with_creep():
     """Viscoelastic block (creep time ~10 s) at 0.05 g, 5.5 Hz: shooting and a 12-τ transient
-    agree on harmonics 1–3 within 1e-6 of the harmonic-1 amplitude (measured 4.9e-9)."""
+    agree on harmonics 1–3 within 1e-6 of the harmonic-1 amplitude (measured 4.9e-9; 7 secant
+    iterations, 5.2 k solver steps of which 640 carry tangents, against 213 k)."""
     model = jaxseat.FoamBlock(2.5, 12.0, viscoelastic=True)
     drive = jaxseat.Harmonic(jnp.asarray(5.5), jnp.asarray(0.05 * 9.81))
     orbit = jax.jit(lambda: shooting(model, drive, settings=jaxseat.SteadyStateSettings(**TIGHT)))()
@@ -78,8 +79,8 @@ def _block_amplitude(c, settings):
 
 def test_implicit_derivative_matches_finite_differences_in_both_modes():
     """d|X_1|/dc of the viscoelastic block (0.1 g, 3.2 Hz) by the implicit function theorem:
-    forward mode matches central differences (h = 1e-3 N s/m) within 1e-5 (measured 1.1e-7),
-    and reverse mode (``adjoint = "recursive"``) equals forward mode within 1e-9 (measured 4e-12).
+    forward mode matches central differences (h = 1e-3 N s/m) within 1e-5 (measured 2.7e-7),
+    and reverse mode (``adjoint = "recursive"``) equals forward mode within 1e-9 (measured 7e-12).
     Reverse mode through ``lax.while_loop`` would raise, so it passing shows the Newton iterations
     are not differentiated."""
     fwd = jaxseat.SteadyStateSettings(**TIGHT)
@@ -97,9 +98,10 @@ def test_seat_shooting_matches_long_transient_and_baumgarte_multipliers():
     """Seat (Prony terms on, settled equilibrium) at 0.02 g, 4 Hz, with Baumgarte a = 20, b = 12 1/s.
 
     - The constraint directions are not neutral: e^{(−a ± √(a² − b²))T} = e^{−1}, e^{−9} are
-      Floquet multipliers (measured to 1e-14 and 1e-10 relative; asserted 1e-6).
+      Floquet multipliers (measured to 3e-14 and 1.2e-10 relative; asserted 1e-6).
     - Harmonics 1–3 of all 12 outputs agree with a 12-τ transient (τ ≈ 9.5 s) within 1e-6 of each
-      output's harmonic-1 amplitude (measured ≤ 1.1e-9), with 3.4 k solver steps against 128 k.
+      output's harmonic-1 amplitude (measured ≤ 1.1e-9), with 4.3 k solver steps (634 of them
+      carrying the 38 tangents) against 128 k.
     """
     from jaxseat import SeatOccupant
 
