@@ -5,7 +5,10 @@ excitation period T. The Jacobian of Φ_T is the monodromy matrix M, taken in fo
 (``jax.jacfwd`` through a ``diffrax.ForwardMode`` solve). Its eigenvalues are the Floquet
 multipliers: the orbit is stable when all lie inside the unit circle. A slow creep mode (Prony
 terms) gives a multiplier e^{−T/τ} close to, but below, 1, so I − M stays invertible and Newton
-converges in a few iterations, where the transient method needs many creep time constants.
+converges in a few iterations, where the transient method needs many creep time constants. By
+default the iteration is Broyden's secant method: M (n tangent directions through the solve) is
+taken once at the start, or taken over from the previous orbit of a sweep, and corrected by
+rank-one secant updates from plain period solves; M is taken afresh at the converged orbit.
 
 The seat's floor-pan constraint. With Baumgarte stabilization every trajectory of the engine's
 ODE obeys φ̈ + 2a φ̇ + b² φ = 0 for φ(q(t)), a linear ODE whose only T-periodic solution is φ ≡ 0
