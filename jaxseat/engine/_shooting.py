@@ -31,6 +31,7 @@ monodromy is always taken with forward mode; the other solves use ``settings.adj
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import equinox as eqx
@@ -107,6 +108,26 @@ def sample_orbit(model: SteadyStateModel, drive: Harmonic, y0, settings: SteadyS
     else:
         peak, lift, over = (jnp.asarray(jnp.nan, dt),) * 3
     return coeffs, peak, lift, over, y_end, status, steps
+
+
+@functools.partial(jax.custom_jvp, nondiff_argnums=(0,))
+def _ift_step(settings: SteadyStateSettings, model, drive, aux, y_star, mono):
+    """Zero in value (y* is converged); its tangent is the implicit-function derivative
+    dy/dp = −(M − I)⁺ ∂Φ_T/∂p · dp of the orbit, from one forward-mode solve with the tangents."""
+    return jnp.zeros_like(y_star)
+
+
+@_ift_step.defjvp
+def _ift_step_jvp(settings, primals, tangents):
+    model, drive, aux, y_star, mono = primals
+    d_model, d_drive, d_aux, _, _ = tangents
+
+    def phi(m, d, a):
+        return integrate(m, d, y_star, 1.0 / d.freq_hz, settings, a)[1]
+
+    _, d_phi = jax.jvp(phi, (model, drive, aux), (d_model, d_drive, d_aux))
+    eye = jnp.eye(y_star.shape[0], dtype=y_star.dtype)
+    return jnp.zeros_like(y_star), -jnp.linalg.lstsq(mono - eye, d_phi)[0]
 
 
 def _forward(settings: SteadyStateSettings) -> SteadyStateSettings:
@@ -271,9 +292,14 @@ def shooting(
     y_star, mono = res["y"], res["mono"]
     mult = jnp.linalg.eigvals(mono)
     # Implicit-function step: Φ_T with the live parameters, the Jacobian frozen at y*.
-    period = 1.0 / drive.freq_hz
-    _, v_end, _, steps_p = integrate(model, drive, y_star, period, settings, aux)
-    y_orbit = y_star + jnp.linalg.lstsq(mono - eye, y_star - v_end)[0]
+    if settings.adjoint == "forward":
+        # Forward mode: a custom JVP adds the step's tangent only when one is asked for, so a
+        # plain solve pays no extra period.
+        y_orbit = y_star + _ift_step(settings, model, drive, aux, y_star, mono)
+        steps_p = jnp.zeros_like(res["steps"])
+    else:  # reverse mode needs the step traced: one more period with the live parameters
+        _, v_end, _, steps_p = integrate(model, drive, y_star, 1.0 / drive.freq_hz, settings, aux)
+        y_orbit = y_star + jnp.linalg.lstsq(mono - eye, y_star - v_end)[0]
     coeffs, peak, lift, over, y_end, status, steps_o = sample_orbit(model, drive, y_orbit, settings, aux)
     residual = jax.lax.stop_gradient(jnp.linalg.norm(y_end - y_orbit))
     ok = status == STATUS_OK
