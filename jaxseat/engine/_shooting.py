@@ -216,17 +216,21 @@ def shooting(
             c, i=c["i"] + 1, y=y_new, r=r_new, b=b, done=done, status=status, steps=c["steps"] + steps
         )
 
-    def attempt(y_start, n_warm, mono_start):
-        """Warm up for n_warm periods, iterate (Broyden from mono_start), take the monodromy at
-        the result. Returns its state, monodromy, iterations, steps, tangent steps, good."""
+    def attempt(y_start, n_warm, mono_start, r_start, use_r):
+        """Warm up for n_warm periods, iterate (Broyden from mono_start; with use_r, r_start is
+        the residual at the start and no period is spent on it), take the monodromy at the
+        result. Returns its state, monodromy, iterations, steps, tangent steps, good."""
         _, y_w, status_w, steps_w = integrate(model_c, drive_c, y_start, n_warm * period_c, settings, aux_c)
         if update == "newton":
             init = dict(i=jnp.asarray(0), y=y_w, done=jnp.asarray(False), status=status_w, steps=steps_w)
             c = jax.lax.while_loop(cond, newton_body, init)
             tangent = c["steps"] - steps_w
         else:
-            _, (v0, st0, steps_0) = flow(y_w)
-            r0 = v0 - y_w
+            # A zero-length solve where the residual is already known (lanes differ under vmap).
+            _, v0, st0, steps_0 = integrate(
+                model_c, drive_c, y_w, jnp.where(use_r, 0.0, period_c), fwd, aux_c
+            )
+            r0 = jnp.where(use_r, r_start, v0 - y_w)
             init = dict(
                 i=jnp.asarray(0),
                 y=y_w,
@@ -251,12 +255,16 @@ def shooting(
         )
 
     n_warm = warmup_cycles if warmup is None else jax.lax.stop_gradient(warmup)
+    r_init = jnp.zeros_like(y)
     if monodromy0 is not None:
         mono_init, steps_init = jax.lax.stop_gradient(monodromy0), jnp.asarray(0)
     elif update == "broyden":
-        mono_init, (_, _, steps_init) = jax.jacfwd(flow, has_aux=True)(y)
+        mono_init, (v_init, _, steps_init) = jax.jacfwd(flow, has_aux=True)(y)
+        r_init = v_init - y
     else:
         mono_init, steps_init = eye, jnp.asarray(0)
+    # The initial jacfwd's value is the first residual when attempt 0 starts at y itself.
+    r_known = update == "broyden" and monodromy0 is None and warmup is None and warmup_cycles == 0
 
     # Attempt 0 from y after n_warm periods; if it fails or lands on an unstable orbit and
     # retry_cycles > 0, attempt 1 after retry_cycles periods of transient, which settle on a
@@ -266,7 +274,7 @@ def shooting(
         first = c["tries"] == 0
         warm = jnp.where(first, n_warm, retry_cycles)
         m_start = jnp.where(first | ~jnp.all(jnp.isfinite(c["mono"])), mono_init, c["mono"])
-        r = attempt(y, warm, m_start)
+        r = attempt(y, warm, m_start, r_init, first & r_known)
         return dict(
             r,
             i=c["i"] + r["i"],
