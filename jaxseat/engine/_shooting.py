@@ -146,14 +146,12 @@ def shooting(
     tol: float = 1e-10,
     update: str = "broyden",
     monodromy0: Float[Array, "n n"] | None = None,
-    warmup=None,
     retry_cycles: int = 0,
 ) -> PeriodicOrbit:
     """Periodic orbit of ``model`` under ``drive`` by Newton shooting (pure JAX, vmappable).
 
     Args:
-        y0: start (default: equilibrium), first integrated for ``warmup_cycles`` periods (or
-            ``warmup`` periods, a traced count, when given).
+        y0: start (default: equilibrium), first integrated for ``warmup_cycles`` periods.
         settings: integrator tolerances, harmonics and samples per cycle (``SteadyStateSettings``).
         max_iterations: iterations at most (default 12 for "newton", 30 for "broyden").
         tol: target |Φ_T(y₀) − y₀| ≤ tol·(1 + |y₀|).
@@ -254,7 +252,7 @@ def shooting(
             good=good & (fmax <= 1.0 + 1e-9),
         )
 
-    n_warm = warmup_cycles if warmup is None else jax.lax.stop_gradient(warmup)
+    n_warm = warmup_cycles
     r_init = jnp.zeros_like(y)
     if monodromy0 is not None:
         mono_init, steps_init = jax.lax.stop_gradient(monodromy0), jnp.asarray(0)
@@ -264,7 +262,7 @@ def shooting(
     else:
         mono_init, steps_init = eye, jnp.asarray(0)
     # The initial jacfwd's value is the first residual when attempt 0 starts at y itself.
-    r_known = update == "broyden" and monodromy0 is None and warmup is None and warmup_cycles == 0
+    r_known = update == "broyden" and monodromy0 is None and warmup_cycles == 0
 
     # Attempt 0 from y after n_warm periods; if it fails or lands on an unstable orbit and
     # retry_cycles > 0, attempt 1 after retry_cycles periods of transient, which settle on a
