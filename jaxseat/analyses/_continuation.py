@@ -140,7 +140,7 @@ def _events(flat: dict, amplitude_output: int) -> list[dict]:
 def _point_variables(setup: Setup, spec: RunSpec, grid: dict, flat: dict) -> dict:
     """Per-point variables of the branches (dims: grid..., point)."""
     dp = (*grid, "point")
-    units = ", ".join(setup.output_units)
+    units = ", ".join(setup.outputs_for(spec)[1])
     coeffs = unflatten(flat["coeffs_re"] + 1j * flat["coeffs_im"], grid)  # (..., P, out, H+1)
     fm = unflatten(flat["floquet_max"], grid)
     valid = unflatten(flat["valid"], grid).astype(bool)
@@ -252,7 +252,7 @@ def _summarize(grid: dict, flat: dict, events: list[dict]) -> str:
 def branch_dataset(setup: Setup, spec: RunSpec, grid: dict, flat: dict) -> xr.Dataset:
     """The Dataset of traced branches; folds are reported at the harmonic-1 amplitude of the
     setup's ``fold_output`` (default its first output)."""
-    names, units = setup.output_names, setup.output_units
+    names, units = setup.outputs_for(spec)
     amp_out = names.index(setup.fold_output) if setup.fold_output else 0
     events = _events(flat, amp_out)
     data = {

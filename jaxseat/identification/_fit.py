@@ -188,7 +188,7 @@ def _checked_rows(setup: Setup, spec: RunSpec, data: dict[str, np.ndarray]) -> d
     """The data rows the fit uses (``output`` and ``direction`` filled in), checked against the
     model and the config."""
     fit = spec.fit
-    model_cls_outputs = setup.output_names
+    model_cls_outputs = setup.outputs_for(spec)[0]
     if "output" not in data:
         data["output"] = np.asarray([model_cls_outputs[0]] * len(data["freq_hz"]))
     if "outputs" in fit:
@@ -230,7 +230,7 @@ def _checked_rows(setup: Setup, spec: RunSpec, data: dict[str, np.ndarray]) -> d
 def _row_index(setup: Setup, spec: RunSpec, data: dict[str, np.ndarray]):
     """(conditions, frequency grid, row indices) of the data rows."""
     labels = direction_labels(spec.direction)
-    model_cls_outputs = setup.output_names
+    model_cls_outputs = setup.outputs_for(spec)[0]
     cond_keys = ["accel_g"] + [k for k in setup.condition_keys if k in data]
     cond_tuples = sorted({tuple(float(data[k][i]) for k in cond_keys) for i in range(len(data["freq_hz"]))})
     conds = [dict(zip(cond_keys, t, strict=True)) for t in cond_tuples]
@@ -443,6 +443,6 @@ def fit(
         n_failed=n_failed,
         wall_time_s=wall,
         model=spec.model,
-        output_names=get_setup(spec.model).output_names,
+        output_names=get_setup(spec.model).outputs_for(spec)[0],
         settings={**fit_tab, "parameters": {b.name: vars(b) for b in params}},
     )

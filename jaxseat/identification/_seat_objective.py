@@ -39,7 +39,7 @@ from jaxtyping import Array, Float
 
 from ..engine._model import G
 from ..foam._law import tangent_modulus
-from ..models.seat._model import N_Q, Equilibrium, SeatOccupant, reduced_eigen
+from ..models.seat._model import Equilibrium, SeatOccupant, reduced_eigen
 from ._seat_parameters import OUTPUT_INDEX, PeakTarget, apply_parameters
 
 DEG = math.pi / 180.0
@@ -123,14 +123,15 @@ def implicit_equilibrium(model: SeatOccupant, iterations: int = 12) -> Equilibri
     jac = jax.lax.stop_gradient(jax.jacfwd(model.static_residual)(x))
     r = model.static_residual(x)
     x = x - jnp.linalg.solve(jac, r)
-    return Equilibrium(q=x[:N_Q], lam=x[N_Q], residual=jax.lax.stop_gradient(jnp.linalg.norm(r)))
+    nq = model.n_q
+    return Equilibrium(q=x[:nq], lam=x[nq], residual=jax.lax.stop_gradient(jnp.linalg.norm(r)))
 
 
 def _safe_sqrt(x):
     return jnp.sqrt(jnp.where(x > 1e-12, x, 1e-12))
 
 
-def mode_frequencies(pieces: dict, prony_modulus) -> Float[Array, " 4"]:
+def mode_frequencies(pieces: dict, prony_modulus) -> Float[Array, " n_mode"]:
     """Undamped natural frequencies (Hz, ascending) on the constraint tangent space with a Prony
     modulus (Pa) on the contacting elements, from :func:`linear_pieces`; a non-positive
     eigenvalue gives ~0 (finite, unlike :meth:`SeatOccupant.modes`)."""
@@ -174,7 +175,7 @@ def linear_pieces(model: SeatOccupant, eq: Equilibrium, fade: float = 0.0) -> di
         off = (eps > 0).astype(q.dtype) * (1 - w)
         k_r = k_r - jac.T @ ((at * tangent_modulus(model.foam, eps) * off)[:, None] * jac)
         c_r = c_r - jac.T @ ((model.seat.damping * model.thickness() ** 2 * off)[:, None] * jac)
-    load = -basis.T @ (model.occupant.mass @ jax.jacfwd(model.com_heights)(q))
+    load = -basis.T @ model.base_load(q)  # every body in the moving seat frame
     return dict(m=m_r, k=k_r, c=c_r, k1=k1, load=load, basis=basis, weight=w)
 
 
@@ -263,9 +264,9 @@ def plausibility_penalty(model: SeatOccupant, eq: Equilibrium, pieces: dict, s: 
     nb = model.seat.n_bottom
     bot = jnp.sort(eps[:nb])[::-1]
     back = jnp.sort(eps[nb:])[::-1]
-    n_p, n_k = model.support_normals()
+    n_p, n_k = model.support_normals(q)
     above, front = q[:2] @ n_p, q[:2] @ n_k
-    torso = jnp.abs(q[2] - model.seat.seat_back_angle) / DEG
+    torso = jnp.abs(q[2] - model.back_angle(q)) / DEG
     yf = model.foot_floor(q)[1]
     w2, _ = reduced_eigen(pieces["m"], pieces["k"])
     w2_min = (2 * jnp.pi * s.stability_hz) ** 2

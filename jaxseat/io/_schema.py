@@ -83,6 +83,52 @@ class Group(NamedTuple):
     fields: dict[str, str] | None = None
 
 
+class Table(NamedTuple):
+    """An optional sub table ``name = {sub = value, ...}`` of keys with their own units (e.g. a
+    model part that is off unless given). ``name = true`` takes every default (when
+    ``switch``); ``name = false`` or leaving it out turns it off.
+
+    Attributes:
+        keys: sub key -> :class:`Key` (a ``grid_*`` key may list values: a grid dimension).
+        doc: one-line description.
+        switch: whether ``name = true`` / ``false`` is accepted.
+        choices: named presets accepted as ``name = "<choice>"`` (interpreted by the setup).
+    """
+
+    keys: dict[str, Key]
+    doc: str = ""
+    switch: bool = True
+    choices: tuple[str, ...] = ()
+
+
+def table_values(value, spec: Table, key: str) -> dict[str, Any] | None:
+    """The validated sub table ``key`` = ``value`` of a :class:`Table` with defaults filled in;
+    None when switched off (``false``); ``{"preset": name}`` for a named preset."""
+    if isinstance(value, bool) and spec.switch:
+        value = {} if value else None
+    if value is None:
+        return None
+    if isinstance(value, str) and spec.choices:
+        if value not in spec.choices:
+            raise ConfigError(f"config key '{key}' = {value!r}; choose one of {spec.choices} or give a table")
+        return {"preset": value}
+    if not isinstance(value, dict):
+        alts = (" or true/false" if spec.switch else "") + (
+            f" or one of {spec.choices}" if spec.choices else ""
+        )
+        raise ConfigError(
+            f"config key '{key}' must be a table {{{', '.join(spec.keys)}}}{alts}, got {value!r}"
+        )
+    check_keys(value, spec.keys, key)
+    out = {}
+    for k, sub in spec.keys.items():
+        if k in value:
+            out[k] = validate_value(value[k], sub, f"{key}.{k}")
+        elif sub.default is not None:
+            out[k] = copy.deepcopy(sub.default)
+    return out
+
+
 def suggest(name: str, valid) -> str:
     """A 'Did you mean ...? Valid keys: ...' hint."""
     close = difflib.get_close_matches(name, list(valid), n=1)
@@ -229,6 +275,12 @@ def schema_rows(schema: dict) -> list[dict[str, str]]:
                 rows.append(_row(f"{name}.{sub}", "grid_float", spec.unit, d, spec.rule, spec.doc))
         elif isinstance(spec, Key):
             rows.append(_row(name, spec.kind, spec.unit, spec.default, spec.rule, spec.doc))
+        elif isinstance(spec, Table):
+            alts = ["true"] * spec.switch + [repr(c) for c in spec.choices]
+            rule = "a table" + "".join(f" or {a}" for a in alts)
+            rows.append(_row(name, "table", "", None, rule, spec.doc))
+            for sub, k in spec.keys.items():
+                rows.append(_row(f"{name}.{sub}", k.kind, k.unit, k.default, k.rule, k.doc))
         else:
             rows.append(_row(name, "table", "", None, "", spec if isinstance(spec, str) else ""))
     return rows

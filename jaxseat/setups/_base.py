@@ -107,6 +107,11 @@ class Setup(eqx.Module):
     def output_units(self) -> tuple[str, ...]:
         return () if self.model_class is None else tuple(self.model_class.output_units)
 
+    def outputs_for(self, spec: RunSpec) -> tuple[tuple[str, ...], tuple[str, ...]]:
+        """(names, units) of the outputs of the run's models (default: the model class's; a
+        model whose outputs depend on its config overrides this)."""
+        return self.output_names, self.output_units
+
     def response_variables(self, spec: RunSpec, grid: dict, coeffs: np.ndarray, accels: np.ndarray, models):
         """Frequency-response variables from the harmonic coefficients: (leading variables,
         trailing variables, extra coordinates).

@@ -14,12 +14,11 @@ import xarray as xr
 from ..io._config import ModelSection, RunSpec
 from ..io._results import unflatten, variable
 from ..io._schema import ConfigError
-from ..models.seat._model import COORDINATES, SeatOccupant
+from ..models.seat._model import BACK_OUTPUTS, HEAD_OUTPUTS, OUTPUT_NAMES, OUTPUT_UNITS, SeatOccupant
 from ._address import Address
 from ._base import model_parameters
 from ._foam import FoamModelSetup, foam_from_spec
 from ._seat_analyses import (
-    ALL_POINTS,
     TRANSIENT_KEYS,
     _equilibrium_dataset,
     _models_at_equilibrium,
@@ -27,10 +26,11 @@ from ._seat_analyses import (
     _transient_dataset,
     equilibria,
 )
-from ._seat_config import OCCUPANT_GROUPS, SEAT_KEYS, SEGMENTS, parse_seat, point_dicts, seat_addresses
+from ._seat_config import OCCUPANT_KEYS, SEAT_KEYS, SEGMENTS, parse_seat, point_dicts, seat_addresses
 
 POINT_LABELS = ("A", "B", "C", "D")  # neck, hip, knee, foot
-RELATIVE_OUTPUTS = ("hip_x", "hip_z", "neck_x")  # outputs stored as <name>, <name>_phase
+# outputs stored as <name>, <name>_phase (head_x with a head)
+RELATIVE_OUTPUTS = ("hip_x", "hip_z", "neck_x", "head_x")
 
 
 @eqx.filter_jit
@@ -42,50 +42,111 @@ def _amp_phase(z):
     return np.abs(z), np.angle(z)
 
 
-def _harmonic_variables(coeffs, z1, d3) -> dict:
-    """hip_x, hip_z, neck_x (relative) and neck_z (absolute) per harmonic, with phases."""
+def _relative(coeffs, z1, d3, idx: dict, specs) -> dict:
+    """Per-harmonic amplitude and phase of outputs (name, output, absolute, unit, description);
+    an absolute vertical output adds the base motion to harmonic 1."""
     dh = (*d3, "harmonic")
     data = {}
-    for name, i, desc in (
-        ("hip_x", 0, "H-point fore-aft displacement relative to the seat"),
-        ("hip_z", 1, "H-point vertical displacement relative to the seat"),
-        ("neck_x", 2, "neck-point fore-aft displacement (absolute = relative: the base moves vertically)"),
-    ):
-        a, ph = _amp_phase(coeffs[..., i, 1:])
-        data[name] = variable(dh, a, "m", f"peak amplitude of harmonic h: {desc}")
+    for name, out, absolute, unit, desc in specs:
+        c = coeffs[..., idx[out], 1:].copy()
+        if absolute:
+            c[..., 0] += z1
+        a, ph = _amp_phase(c)
+        data[name] = variable(dh, a, unit, f"peak amplitude of harmonic h: {desc}")
         data[f"{name}_phase"] = variable(
             dh, ph, "rad", f"phase of harmonic h, x ~ A cos(h w t + phase): {desc}"
         )
-    neck_z = coeffs[..., 3, 1:].copy()
-    neck_z[..., 0] += z1
-    a, ph = _amp_phase(neck_z)
-    data["neck_z"] = variable(dh, a, "m", "peak amplitude of harmonic h: neck-point absolute vertical motion")
-    data["neck_z_phase"] = variable(dh, ph, "rad", "phase of harmonic h: neck-point absolute vertical motion")
     return data
 
 
-def _ratio_variables(coeffs, z1, zdd1, d3) -> dict:
-    """Transmissibilities, apparent mass, point motions and segment angles (harmonic 1)."""
-    neck_z = coeffs[..., 3, 1] + z1
-    data = {}
-    for name, val, unit, desc in (
-        ("sth_vertical", neck_z / z1, "1", "seat-to-head transmissibility |A_neck,z| / |z| (harmonic 1)"),
+def _harmonic_variables(coeffs, z1, d3, idx: dict) -> dict:
+    """hip_x, hip_z, neck_x (relative) and neck_z (absolute) per harmonic, with phases; with a
+    head head_x (relative), head_z (absolute) and head_angle, with a pivoting back back_angle."""
+    specs = [
+        ("hip_x", "hip_x", False, "m", "H-point fore-aft displacement relative to the seat"),
+        ("hip_z", "hip_z", False, "m", "H-point vertical displacement relative to the seat"),
+        (
+            "neck_x",
+            "neck_x",
+            False,
+            "m",
+            "neck-point fore-aft displacement (absolute = relative: the base moves vertically)",
+        ),
+        ("neck_z", "neck_z", True, "m", "neck-point absolute vertical motion"),
+    ]
+    if "head_x" in idx:
+        specs += [
+            (
+                "head_x",
+                "head_x",
+                False,
+                "m",
+                "head centre-of-mass fore-aft displacement (absolute = relative)",
+            ),
+            ("head_z", "head_z", True, "m", "head centre-of-mass absolute vertical motion"),
+            ("head_angle", "theta_head", False, "rad", "head angle theta_head about its equilibrium"),
+        ]
+    if "theta_back" in idx:
+        specs.append(("back_angle", "theta_back", False, "rad", "seat-back angle about its equilibrium"))
+    return _relative(coeffs, z1, d3, idx, specs)
+
+
+def _ratio_variables(coeffs, z1, zdd1, d3, idx: dict) -> dict:
+    """Transmissibilities, apparent mass, point motions and segment angles (harmonic 1).
+
+    The seat-to-head transmissibility is taken at the head's centre of mass with a head, else
+    at the neck point (the paper's); with a head the neck's is kept as ``sth_vertical_neck``."""
+    head = "head_x" in idx
+    hx, hz = ("head_x", "head_z") if head else ("neck_x", "neck_z")
+    where = "head centre of mass" if head else "neck"
+    ratios = [
+        (
+            "sth_vertical",
+            coeffs[..., idx[hz], 1] + z1,
+            z1,
+            "1",
+            f"seat-to-head transmissibility |A_{where},z| / |z| (harmonic 1)",
+        ),
         (
             "sth_fore_aft",
-            coeffs[..., 2, 1] / z1,
+            coeffs[..., idx[hx], 1],
+            z1,
             "1",
-            "cross-axis transmissibility |A_neck,x| / |z| (harmonic 1)",
+            f"cross-axis transmissibility |A_{where},x| / |z|",
         ),
         (
             "apparent_mass",
-            coeffs[..., 11, 1] / zdd1,
+            coeffs[..., idx["force_z"], 1],
+            zdd1,
             "kg",
             "vertical force of seat and floor on the occupant / base acceleration",
         ),
-    ):
+    ]
+    if head:
+        ratios.append(
+            (
+                "sth_vertical_neck",
+                coeffs[..., idx["neck_z"], 1] + z1,
+                z1,
+                "1",
+                "seat-to-neck transmissibility |A_neck,z| / |z| (harmonic 1)",
+            )
+        )
+    data = {}
+    for name, num, den, unit, desc in ratios:
+        val = num / den
         data[name] = variable(d3, np.abs(val), unit, desc)
         data[f"{name}_phase"] = variable(d3, np.angle(val), "rad", f"phase of {name} relative to the base")
-    pts = np.stack([coeffs[..., 2:4, 1], coeffs[..., 0:2, 1], coeffs[..., 4:6, 1], coeffs[..., 6:8, 1]], -2)
+    pair = lambda a, b: coeffs[..., [idx[a], idx[b]], 1]  # noqa: E731
+    pts = np.stack(
+        [
+            pair("neck_x", "neck_z"),
+            pair("hip_x", "hip_z"),
+            pair("knee_x", "knee_z"),
+            pair("foot_x", "foot_z"),
+        ],
+        -2,
+    )
     pts[..., 1] += z1[..., None]  # absolute vertical motion
     a, ph = _amp_phase(pts)
     data["point_motion"] = variable(
@@ -95,7 +156,7 @@ def _ratio_variables(coeffs, z1, zdd1, d3) -> dict:
         "harmonic-1 amplitude of A, B, C, D (absolute z; x relative = absolute)",
     )
     data["point_motion_phase"] = variable((*d3, "point", "axis"), ph, "rad", "harmonic-1 phase of A, B, C, D")
-    a, ph = _amp_phase(coeffs[..., 8:11, 1])
+    a, ph = _amp_phase(coeffs[..., [idx["theta1"], idx["theta2"], idx["theta3"]], 1])
     data["angle"] = variable((*d3, "segment"), a, "rad", "harmonic-1 amplitude of the segment angles")
     data["angle_phase"] = variable((*d3, "segment"), ph, "rad", "harmonic-1 phase of the segment angles")
     return data
@@ -113,7 +174,7 @@ class SeatSetup(FoamModelSetup):
         "transient",
         "ride",
     )
-    sections: ClassVar[dict[str, dict]] = {"occupant": OCCUPANT_GROUPS, "seat": SEAT_KEYS}
+    sections: ClassVar[dict[str, dict]] = {"occupant": OCCUPANT_KEYS, "seat": SEAT_KEYS}
     model_class: ClassVar[type] = SeatOccupant
     analysis_sections: ClassVar[dict[str, dict]] = {"transient": TRANSIENT_KEYS}
     # Chosen by measurement (see the docs: performance).
@@ -163,13 +224,14 @@ class SeatSetup(FoamModelSetup):
         shape = coeffs.shape[:-2]
         z1 = np.broadcast_to(1j * acc / omega**2, shape)  # z = -(a/w^2) sin(wt) = (a/w^2) cos(wt + pi/2)
         zdd1 = np.broadcast_to(-1j * acc, shape)  # base acceleration a sin(wt) = a cos(wt - pi/2)
-        head = _harmonic_variables(coeffs, z1, d3) | _ratio_variables(coeffs, z1, zdd1, d3)
+        idx = {name: i for i, name in enumerate(models.output_names)}
+        head = _harmonic_variables(coeffs, z1, d3, idx) | _ratio_variables(coeffs, z1, zdd1, d3, idx)
         mgrid = {k: v for k, v in grid.items() if k != "accel_g"}
         mg = tuple(mgrid)
         q_eq = np.asarray(models.q_guess)
         tail = {
             "q_equilibrium": variable(
-                (*mg, "coordinate"), unflatten(q_eq, mgrid), "m, m, rad, rad, rad", "equilibrium"
+                (*mg, "coordinate"), unflatten(q_eq, mgrid), ", ".join(models.coordinate_units), "equilibrium"
             ),
             "equilibrium_points": variable(
                 (*mg, "all_point", "axis"),
@@ -180,20 +242,27 @@ class SeatSetup(FoamModelSetup):
         }
         coords = {
             "point": xr.Variable("point", list(POINT_LABELS), {"long_name": "A neck, B hip, C knee, D foot"}),
-            "all_point": xr.Variable("all_point", list(ALL_POINTS)),
+            "all_point": xr.Variable("all_point", list(models.point_names)),
             "axis": xr.Variable("axis", ["x", "z"]),
             "segment": xr.Variable("segment", list(SEGMENTS)),
-            "coordinate": xr.Variable("coordinate", list(COORDINATES)),
+            "coordinate": xr.Variable("coordinate", list(models.coordinates)),
         }
         return head, tail, coords
+
+    def outputs_for(self, spec: RunSpec) -> tuple[tuple[str, ...], tuple[str, ...]]:
+        """The model's outputs: the paper's twelve, then the head's and the back's when on."""
+        head, back = spec.extra.get("head", False), spec.extra.get("back_pivot", False)
+        names = OUTPUT_NAMES + HEAD_OUTPUTS * head + BACK_OUTPUTS * back
+        units = OUTPUT_UNITS + ("m", "m", "rad") * head + ("rad",) * back
+        return names, units
 
     def data_columns(self, outputs: tuple[str, ...] | None) -> dict[str, tuple[str, str]]:
         picks = outputs or ("hip_x", "hip_z")
         bad = [o for o in picks if o not in RELATIVE_OUTPUTS]
         if bad:
             raise ConfigError(
-                f"fit data: outputs {bad} cannot be read from a seat Dataset; use hip_x, hip_z or neck_x "
-                "(the model's relative outputs)"
+                f"fit data: outputs {bad} cannot be read from a seat Dataset; use hip_x, hip_z, neck_x or "
+                "(with a head) head_x: the model's relative outputs"
             )
         return {o: (o, f"{o}_phase") for o in picks}
 

@@ -15,7 +15,7 @@ from ..foam._law import FoamParams
 from ..io._config import RunSpec
 from ..io._results import coords_for, unflatten, variable
 from ..io._schema import ConfigError, Key, nonneg, positive
-from ..models.seat._model import COORDINATE_UNITS, COORDINATES, N_Q, SeatOccupant
+from ..models.seat._model import SeatOccupant
 from ..models.seat._statics import (
     EquilibriumError,
     EquilibriumReport,
@@ -92,6 +92,7 @@ def _models_at_equilibrium(spec, foam, points, reports) -> SeatOccupant:
 def _equilibrium_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
     grid, points = _point_dicts(spec, include_accel=False)
     reports = equilibria(spec, foam, points, grid, strict=len(points) == 1)
+    layout = seat_model(points[0], spec.extra, foam)  # coordinates and points (head, back pivot)
     nb, nk = spec.extra["elements"]["bottom"], spec.extra["elements"]["back"]
     g = tuple(grid)
 
@@ -105,8 +106,8 @@ def _equilibrium_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
     data = {
         "q": variable(
             (*g, "coordinate"),
-            stack(lambda r: r.q, (N_Q,)),
-            "m, m, rad, rad, rad",
+            stack(lambda r: r.q, (layout.n_q,)),
+            ", ".join(layout.coordinate_units),
             "static equilibrium: hip (xi, zeta) in the seat frame and segment angles from +x",
         ),
         "strain_bottom": variable(
@@ -134,7 +135,10 @@ def _equilibrium_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
         ),
         "foot_height": variable(g, stack(lambda r: r.foot_floor[1], ()), "m", "y_f: foot above the floor"),
         "points": variable(
-            (*g, "point", "axis"), stack(lambda r: r.points, (7, 2)), "m", "body points in the seat frame"
+            (*g, "point", "axis"),
+            stack(lambda r: r.points, (len(layout.point_names), 2)),
+            "m",
+            "body points in the seat frame",
         ),
         "stable": variable(
             g,
@@ -151,10 +155,12 @@ def _equilibrium_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
     }
     coords = {
         **coords_for(grid, spec.units),
-        "coordinate": xr.Variable("coordinate", list(COORDINATES), {"units": ", ".join(COORDINATE_UNITS)}),
+        "coordinate": xr.Variable(
+            "coordinate", list(layout.coordinates), {"units": ", ".join(layout.coordinate_units)}
+        ),
         "element_bottom": xr.Variable("element_bottom", np.arange(1, nb + 1)),
         "element_back": xr.Variable("element_back", np.arange(1, nk + 1)),
-        "point": xr.Variable("point", list(ALL_POINTS)),
+        "point": xr.Variable("point", list(layout.point_names)),
         "axis": xr.Variable("axis", ["x", "z"]),
     }
     return xr.Dataset(data, coords=coords)
@@ -164,16 +170,18 @@ def _modes_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
     grid, points = _point_dicts(spec, include_accel=False)
     reports = equilibria(spec, foam, points, grid, strict=True)
     n = len(points)
-    freqs = np.full((n, 2, 4), np.nan)
-    shapes = np.full((n, 2, N_Q, 4), np.nan)
-    impulse = np.full((n, 2, 4), np.nan)
+    layout = seat_model(points[0], spec.extra, foam)
+    nq, nm = layout.n_q, layout.n_q - 1  # modes on the constraint tangent space
+    freqs = np.full((n, 2, nm), np.nan)
+    shapes = np.full((n, 2, nq, nm), np.nan)
+    impulse = np.full((n, 2, nm), np.nan)
     for i, (p, r) in enumerate(zip(points, reports, strict=True)):
         model = seat_model(p, spec.extra, foam, q_guess=r.q)
         for j, v in enumerate(VARIANTS):
             f, sh = linear_modes(model, r.equilibrium, v)
             freqs[i, j], shapes[i, j] = np.asarray(f), np.asarray(sh)
             fi = impulse_frequencies(model, r.equilibrium, v)
-            impulse[i, j, : len(fi)] = fi[:4]
+            impulse[i, j, : min(len(fi), nm)] = fi[:nm]
     g = tuple(grid)
     data = {
         "natural_frequency": variable(
@@ -191,21 +199,21 @@ def _modes_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
         "mode_shape": variable(
             (*g, "variant", "coordinate", "mode"),
             unflatten(shapes, grid),
-            "m, m, rad, rad, rad",
+            ", ".join(layout.coordinate_units),
             "mass-normalized mode shapes in q (largest component positive)",
         ),
         "q": variable(
             (*g, "coordinate"),
             unflatten(np.stack([r.q for r in reports]), grid),
-            "m, m, rad, rad, rad",
+            ", ".join(layout.coordinate_units),
             "equilibrium",
         ),
     }
     coords = {
         **coords_for(grid, spec.units),
         "variant": xr.Variable("variant", list(VARIANTS)),
-        "mode": xr.Variable("mode", np.arange(1, 5)),
-        "coordinate": xr.Variable("coordinate", list(COORDINATES)),
+        "mode": xr.Variable("mode", np.arange(1, nm + 1)),
+        "coordinate": xr.Variable("coordinate", list(layout.coordinates)),
     }
     ds = xr.Dataset(data, coords=coords)
     ds["variant"].attrs["long_name"] = (
@@ -239,7 +247,7 @@ def _transient_arrays(model: SeatOccupant, eq, drive: Harmonic, y0, ts, rtol, at
             floor_force=lam * model.floor_normal_factor(q),
             kinetic=model.kinetic_energy(q, qd),
             gravity=model.gravity_energy(q),
-            foam=model.foam_energy(q),
+            foam=model.foam_energy(q) + model.joint_energy(q),  # neck and pin springs (0 without)
             strains=kin["eps"],
         )
 
@@ -263,7 +271,7 @@ def _transient_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
     if tr["initial_speed"] > 0:  # a velocity kick on the constraint tangent space
         basis = np.asarray(model.tangent_basis(eq.q))
         v = basis @ np.random.default_rng(0).standard_normal(basis.shape[1])
-        y0 = y0.at[N_Q : 2 * N_Q].set(tr["initial_speed"] * v / np.linalg.norm(v))
+        y0 = y0.at[model.n_q : 2 * model.n_q].set(tr["initial_speed"] * v / np.linalg.norm(v))
     n = int(round(tr["duration"] * tr["sample_rate"])) + 1
     ts = jnp.linspace(0.0, tr["duration"], n)
     drive = Harmonic(jnp.asarray(tr["freq_hz"]), jnp.asarray(accel))
@@ -276,7 +284,9 @@ def _transient_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
     nb = spec.extra["elements"]["bottom"]
     t = ("time",)
     data = {
-        "q": variable((*t, "coordinate"), arr["q"], "m, m, rad, rad, rad", "generalized coordinates"),
+        "q": variable(
+            (*t, "coordinate"), arr["q"], ", ".join(model.coordinate_units), "generalized coordinates"
+        ),
         "points": variable((*t, "point", "axis"), arr["points"], "m", "body points in the seat frame"),
         "constraint_residual": variable(
             t, arr["constraint"], "m", "floor-pan constraint phi (0 on the floor)"
@@ -284,7 +294,9 @@ def _transient_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
         "floor_force": variable(t, arr["floor_force"], "N", "floor normal force on the foot"),
         "kinetic_energy": variable(t, arr["kinetic"], "J", "kinetic energy relative to the seat frame"),
         "gravity_energy": variable(t, arr["gravity"], "J", "g * sum m y_G (seat frame)"),
-        "foam_energy": variable(t, arr["foam"], "J", "elastic energy stored in the foam elements"),
+        "foam_energy": variable(
+            t, arr["foam"], "J", "elastic energy stored in the foam elements (and the neck and pin springs)"
+        ),
         "total_energy": variable(
             t, arr["kinetic"] + arr["gravity"] + arr["foam"], "J", "kinetic + gravity + foam elastic"
         ),
@@ -294,8 +306,8 @@ def _transient_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
     }
     coords = {
         "time": xr.Variable("time", np.asarray(ts), {"units": "s"}),
-        "coordinate": xr.Variable("coordinate", list(COORDINATES)),
-        "point": xr.Variable("point", list(ALL_POINTS)),
+        "coordinate": xr.Variable("coordinate", list(model.coordinates)),
+        "point": xr.Variable("point", list(model.point_names)),
         "axis": xr.Variable("axis", ["x", "z"]),
         "element_bottom": xr.Variable("element_bottom", np.arange(1, nb + 1)),
         "element_back": xr.Variable("element_back", np.arange(1, spec.extra["elements"]["back"] + 1)),

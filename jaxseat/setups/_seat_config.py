@@ -22,6 +22,14 @@ from ..io._config import ModelSection
 from ..io._schema import ConfigError, Group, Key, check_keys, group_values, nonneg, positive, validate_value
 from ..models.seat._model import Occupant, Seat, SeatOccupant
 from ._address import Address, config_setter, element, leaf
+from ._seat_extensions import (
+    OCCUPANT_TABLES,
+    SEAT_TABLES,
+    extension_addresses,
+    model_parts,
+    parse_extensions,
+    segment_values,
+)
 
 SEGMENTS = ("torso", "femur", "shin")
 DEG = math.pi / 180.0
@@ -41,6 +49,8 @@ OCCUPANT_GROUPS = {
         "assumed: centre of mass from the proximal joint, fraction of the length (anthropometric)",
     ),
 }
+# The occupant section: the per-segment groups, or ``body``; optionally ``head``.
+OCCUPANT_KEYS = {**OCCUPANT_GROUPS, **OCCUPANT_TABLES}
 # Seat groups; ``fields``: the model field each sub key sets (``seat.<Seat field>`` or a
 # SeatOccupant field).
 SEAT_GROUPS = {
@@ -120,6 +130,7 @@ SEAT_STATIONS = {"bottom": [-0.05, 0.40], "back": [0.05, 0.50]}
 SEAT_ELEMENTS = {"bottom": 7, "back": 7}
 SEAT_KEYS = {
     **SEAT_GROUPS,
+    **SEAT_TABLES,
     **SEAT_SCALARS,
     "profile_depth": "{bottom, back}: depth polynomial h(s) in ascending powers of s (m); assumed",
     "stations": "{bottom, back}: [first, last] element station along the segment from the hip (m); assumed",
@@ -172,14 +183,17 @@ def _seat_parsed(seat: dict, params: dict, units: dict, raw_seat: dict) -> dict:
 def parse_seat(cfg: dict) -> ModelSection:
     """Flat seat-occupant parameters, their units, the non-grid settings and the resolved sections."""
     occ = cfg.get("occupant", {})
-    check_keys(occ, OCCUPANT_GROUPS, "occupant")
+    check_keys(occ, OCCUPANT_KEYS, "occupant")
     seat = cfg.get("seat", {})
     check_keys(seat, SEAT_KEYS, "seat")
     params: dict[str, Any] = {}
     units: dict[str, str] = {}
     raw_occ, raw_seat = {}, {}
+    own: dict[str, dict] = {"params": {}, "units": {}, "raw_occupant": {}, "raw_seat": {}}
+    parts = parse_extensions(occ, seat, tuple(OCCUPANT_GROUPS), own)
+    per_segment = () if parts["body"] is not None else (("occupant", OCCUPANT_GROUPS, occ, raw_occ),)
     for where, groups, table, raw in (
-        ("occupant", OCCUPANT_GROUPS, occ, raw_occ),
+        *per_segment,
         ("seat", SEAT_GROUPS, seat, raw_seat),
     ):
         for name, spec in groups.items():
@@ -188,7 +202,11 @@ def parse_seat(cfg: dict) -> ModelSection:
             for k, v in vals.items():
                 params[f"{name}_{k}"] = v
                 units[f"{name}_{k}"] = spec.unit
-    extra = _seat_parsed(seat, params, units, raw_seat)
+    extra = _seat_parsed(seat, params, units, raw_seat) | parts
+    params.update(own["params"])
+    units.update(own["units"])
+    raw_occ.update(own["raw_occupant"])
+    raw_seat.update(own["raw_seat"])
     return ModelSection(params, units, extra, {"occupant": raw_occ, "seat": raw_seat})
 
 
@@ -207,7 +225,9 @@ def _seat_fields() -> dict[str, tuple[str, float]]:
 
 def seat_model(p: dict, extra: dict, foam: FoamParams, q_guess=None) -> SeatOccupant:
     """One SeatOccupant from flat parameter values (config names and units: angles in degrees)."""
-    occ = Occupant(**{g: [p[f"{g}_{s}"] for s in SEGMENTS] for g in OCCUPANT_GROUPS})
+    seg = segment_values(p, extra, tuple(OCCUPANT_GROUPS), SEGMENTS)
+    head, back_pivot = model_parts(p, extra, seg)
+    occ = Occupant(**{g: [seg[f"{g}_{s}"] for s in SEGMENTS] for g in OCCUPANT_GROUPS}, head=head)
     seat_kw, model_kw = {}, {}
     for name, (fld, scale) in _seat_fields().items():
         v = p[name] * scale if scale != 1.0 else p[name]
@@ -223,6 +243,7 @@ def seat_model(p: dict, extra: dict, foam: FoamParams, q_guess=None) -> SeatOccu
         stations_back=extra["stations"]["back"],
         n_bottom=extra["elements"]["bottom"],
         n_back=extra["elements"]["back"],
+        back_pivot=back_pivot,
     )
     model_kw["viscoelastic"] = float(model_kw["viscoelastic"])
     return SeatOccupant(
@@ -258,7 +279,8 @@ def _floor_corner() -> Address:
 def seat_addresses() -> dict[str, Address]:
     """Fit addresses of the seat-occupant model (names ``seat.<group>_<sub>``, ``seat.damping``,
     ``seat.slip_velocity``, ``seat.profile_depth_<side>`` (constant term h₀),
-    ``seat.stations_<side>_<first|last>`` and ``occupant.<group>_<segment>``)."""
+    ``seat.stations_<side>_<first|last>``, ``occupant.<group>_<segment>``, and the head's and the
+    back pivot's ``occupant.head_mass`` ... ``occupant.neck_angle``, ``seat.back_pivot_stiffness`` ...)."""
     out = {}
     for group, spec in SEAT_GROUPS.items():
         scale = _scale(spec.unit)
@@ -287,7 +309,7 @@ def seat_addresses() -> dict[str, Address]:
             sm, gm = element(lambda m, group=group: getattr(m.occupant, group), i)
             name = f"occupant.{group}_{segment}"
             out[name] = Address(name, spec.unit, sm, gm, config_setter("occupant", group, segment))
-    return out
+    return out | extension_addresses()
 
 
 def point_dicts(values: dict[str, np.ndarray]) -> list[dict[str, float]]:
