@@ -53,6 +53,7 @@ def run(config: str | Path | dict, out: str | Path | None = None, progress: bool
         ds = setup.analyse(spec)
     wall = ds.attrs.pop("wall_time_s", None)
     ds.attrs.update(_attrs(spec, wall))
+    ds.attrs.update(setup.result_attrs(spec))
     if out is not None:
         to_netcdf(ds, out)
     return ds

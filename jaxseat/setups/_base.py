@@ -107,6 +107,11 @@ class Setup(eqx.Module):
     def output_units(self) -> tuple[str, ...]:
         return () if self.model_class is None else tuple(self.model_class.output_units)
 
+    def result_attrs(self, spec: RunSpec) -> dict[str, Any]:
+        """Extra attributes of every result Dataset of a run (default none), e.g. values the
+        model derives from its config."""
+        return {}
+
     def outputs_for(self, spec: RunSpec) -> tuple[tuple[str, ...], tuple[str, ...]]:
         """(names, units) of the outputs of the run's models (default: the model class's; a
         model whose outputs depend on its config overrides this)."""

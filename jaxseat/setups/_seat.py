@@ -8,6 +8,7 @@ from typing import ClassVar
 
 import equinox as eqx
 import jax
+import jax.numpy as jnp
 import numpy as np
 import xarray as xr
 
@@ -16,7 +17,7 @@ from ..io._results import unflatten, variable
 from ..io._schema import ConfigError
 from ..models.seat._model import BACK_OUTPUTS, HEAD_OUTPUTS, OUTPUT_NAMES, OUTPUT_UNITS, SeatOccupant
 from ._address import Address
-from ._base import model_parameters
+from ._base import model_parameters, point_values
 from ._foam import FoamModelSetup, foam_from_spec
 from ._seat_analyses import (
     TRANSIENT_KEYS,
@@ -26,7 +27,17 @@ from ._seat_analyses import (
     _transient_dataset,
     equilibria,
 )
-from ._seat_config import OCCUPANT_KEYS, SEAT_KEYS, SEGMENTS, parse_seat, point_dicts, seat_addresses
+from ._seat_config import (
+    OCCUPANT_GROUPS,
+    OCCUPANT_KEYS,
+    SEAT_KEYS,
+    SEGMENTS,
+    parse_seat,
+    point_dicts,
+    seat_addresses,
+    seat_model,
+)
+from ._seat_extensions import derived_attrs
 
 POINT_LABELS = ("A", "B", "C", "D")  # neck, hip, knee, foot
 # outputs stored as <name>, <name>_phase (head_x with a head)
@@ -162,6 +173,21 @@ def _ratio_variables(coeffs, z1, zdd1, d3, idx: dict) -> dict:
     return data
 
 
+def _models_with_failures(spec, foam, points, reports) -> SeatOccupant:
+    """Models of a grid where some points have no plausible equilibrium: those get a NaN
+    ``q_guess``, which the steady-state solvers flag at once (status "nonfinite", NaN results)."""
+    ok = [r is not None and r.residual < 1e-9 and r.stable and r.plausible for r in reports]
+    if not any(ok):
+        raise ConfigError(
+            "seat equilibrium: no grid point has a stable, plausible static equilibrium; check the "
+            "seat and occupant values (run analysis.kind = 'equilibrium' on the grid to see each point)"
+        )
+    n_q = next(len(r.q) for r, good in zip(reports, ok, strict=True) if good)
+    qs = [r.q if good else np.full(n_q, np.nan) for r, good in zip(reports, ok, strict=True)]
+    models = [seat_model(p, spec.extra, foam, q_guess=q) for p, q in zip(points, qs, strict=True)]
+    return jax.tree.map(lambda *xs: jnp.stack(xs), *models)
+
+
 class SeatSetup(FoamModelSetup):
     """The seat-occupant model (:class:`~jaxseat.models.seat.SeatOccupant`): frequency response
     about the static equilibrium, equilibrium, linear modes and a transient time history."""
@@ -198,8 +224,13 @@ class SeatSetup(FoamModelSetup):
         foam = foam_from_spec(spec)
         points = point_dicts({k: values[k] for k in model_parameters(spec)})
         grid = {k: v for k, v in spec.grid.items() if k != "accel_g"}
-        reports = equilibria(spec, foam, points, grid, strict=True)
-        return _models_at_equilibrium(spec, foam, points, reports)
+        # A frequency-response grid flags the points without a plausible equilibrium (NaN results,
+        # ``equilibrium_ok`` false) instead of failing; one point, or another analysis, raises.
+        strict = len(points) == 1 or spec.analysis != "frequency_response"
+        reports = equilibria(spec, foam, points, grid, strict=strict)
+        if strict:
+            return _models_at_equilibrium(spec, foam, points, reports)
+        return _models_with_failures(spec, foam, points, reports)
 
     def analyse(self, spec: RunSpec) -> xr.Dataset:
         t0 = time.perf_counter()
@@ -224,12 +255,19 @@ class SeatSetup(FoamModelSetup):
         shape = coeffs.shape[:-2]
         z1 = np.broadcast_to(1j * acc / omega**2, shape)  # z = -(a/w^2) sin(wt) = (a/w^2) cos(wt + pi/2)
         zdd1 = np.broadcast_to(-1j * acc, shape)  # base acceleration a sin(wt) = a cos(wt - pi/2)
+        mgrid = {k: v for k, v in grid.items() if k != "accel_g"}
+        ok = np.all(np.isfinite(np.asarray(models.q_guess)), axis=-1)  # see _models_with_failures
         idx = {name: i for i, name in enumerate(models.output_names)}
         head = _harmonic_variables(coeffs, z1, d3, idx) | _ratio_variables(coeffs, z1, zdd1, d3, idx)
-        mgrid = {k: v for k, v in grid.items() if k != "accel_g"}
         mg = tuple(mgrid)
         q_eq = np.asarray(models.q_guess)
         tail = {
+            "equilibrium_ok": variable(
+                mg,
+                unflatten(ok, mgrid),
+                "1",
+                "a converged, stable, plausible static equilibrium (else the response is NaN)",
+            ),
             "q_equilibrium": variable(
                 (*mg, "coordinate"), unflatten(q_eq, mgrid), ", ".join(models.coordinate_units), "equilibrium"
             ),
@@ -248,6 +286,12 @@ class SeatSetup(FoamModelSetup):
             "coordinate": xr.Variable("coordinate", list(models.coordinates)),
         }
         return head, tail, coords
+
+    def result_attrs(self, spec: RunSpec) -> dict:
+        """``derived_parameters`` (JSON): every value derived from ``occupant.body``,
+        ``occupant.head`` and ``seat.back_pivot`` (none without them)."""
+        grid, values = point_values(spec, model_parameters(spec))
+        return derived_attrs(point_dicts(values), spec.extra, grid, tuple(OCCUPANT_GROUPS), SEGMENTS)
 
     def outputs_for(self, spec: RunSpec) -> tuple[tuple[str, ...], tuple[str, ...]]:
         """The model's outputs: the paper's twelve, then the head's and the back's when on."""

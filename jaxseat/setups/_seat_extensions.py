@@ -12,6 +12,7 @@ dimension of that name, and each is a fit address (``occupant.neck_stiffness``, 
 
 from __future__ import annotations
 
+import json
 from typing import Any
 
 import equinox as eqx
@@ -244,6 +245,21 @@ def derived_values(p: dict, extra: dict, seg: dict) -> dict[str, tuple[float, st
             scale = DEG_PER_RAD if sub == "preload" else 1.0
             out[flat] = (float(getattr(back, sub)) * scale, BACK_PIVOT_PARAMETERS[flat][1])
     return out
+
+
+def derived_attrs(points: list[dict], extra: dict, grid: dict, groups, segments) -> dict[str, str]:
+    """``{"derived_parameters": JSON}`` with every derived value of the run (see
+    :func:`derived_values`): ``{name: {"unit", "value"}}``, the value a list over the model grid
+    (C order of ``grid_dims``) where it varies; empty when no extension is on."""
+    if extra.get("body") is None and not extra.get("head") and not extra.get("back_pivot"):
+        return {}
+    per_point = [derived_values(p, extra, segment_values(p, extra, groups, segments)) for p in points]
+    out: dict[str, Any] = {}
+    for name, (_, unit) in per_point[0].items():
+        vals = [pp[name][0] for pp in per_point]
+        out[name] = {"unit": unit, "value": vals[0] if len(set(vals)) == 1 else vals}
+    doc = {"grid_dims": list(grid), "values": out}
+    return {"derived_parameters": json.dumps(doc)}
 
 
 def _part_leaf(part: str, sub: str, name: str, scale: float):
