@@ -330,28 +330,39 @@ def test_ride_with_head_and_back():
     assert np.isfinite(a).all() and np.std(a) > 0
 
 
-@pytest.mark.slow  # ~2 min on a loaded core: an equilibrium and a few FRF solves per fit step
-def test_fit_recovers_neck_stiffness(tmp_path):
-    base = {
-        **BOTH,
-        "seat": UPRIGHT,
-        "analysis": {"kind": "frequency_response"},
-        "excitation": {"accel_g": 0.02},
-        "sweep": {"freq_hz": [2.5, 3.0, 3.5, 4.0], "harmonics": 1, "method": "harmonic_balance"},
+@pytest.mark.slow  # ~2 min on a loaded core: an equilibrium and 8 steady states per fit step
+def test_fit_recovers_neck_stiffness():
+    """Synthetic head and hip data (jaxseat.simulate at 60 N m/rad) give back the neck stiffness
+    from a start at 35 N m/rad."""
+    steady = {"transient_seconds": 1.0, "transient_time_constants": 8.0, "window_cycles": 2}
+    freqs = [2.0, 2.5, 3.0, 4.0]
+    rows = {
+        "freq_hz": np.tile(freqs, 2),
+        "accel_g": np.full(8, 0.005),
+        "harmonic": np.ones(8, int),
+        "output": np.repeat(["head_x", "hip_z"], 4),
     }
-    truth = json.loads(json.dumps(base))
-    truth["occupant"] = {"head": {"neck_stiffness": 60.0}}
-    data = tmp_path / "frf.csv"
-    jaxseat.simulate(truth, data)
-    cfg = json.loads(json.dumps(base))
-    cfg["fit"] = {
-        "data": str(data),
-        "parameters": {"neck_stiffness": {"init": 35.0, "lower": 10.0, "upper": 200.0}},
-        "adam_steps": 15,
-        "lbfgs_steps": 20,
-    }
-    res = jaxseat.fit(cfg)
-    assert res.params["occupant.neck_stiffness"] == pytest.approx(60.0, rel=0.01)
+
+    def config(k):
+        return {
+            "model": "seat_occupant",
+            "occupant": {"head": True},
+            "seat": {**UPRIGHT, "viscoelastic": False},
+            "excitation": {"accel_g": 0.005},
+            "sweep": {"harmonics": 1},
+            "steady_state": steady,
+            "run": {"progress": False},
+            "fit": {
+                "parameters": {"neck_stiffness": {"init": k, "lower": 10.0, "upper": 200.0}},
+                "adam_steps": 0,
+            },
+        }
+
+    table = jaxseat.simulate(config(60.0), rows)
+    assert table.pop("failed") == 0 and len(table["freq_hz"]) == 8
+    res = jaxseat.fit(config(35.0), data=table, progress=False)
+    assert res.params["occupant.neck_stiffness"] == pytest.approx(60.0, rel=1e-3)
+    assert "head_x" in res.output_names
 
 
 @pytest.mark.slow  # ~1 min on a loaded core: two settled seats, one FRF solve
@@ -370,6 +381,10 @@ def test_grid_point_without_equilibrium_is_flagged_not_fatal():
     assert np.isfinite(hz[0]).all() and np.isnan(hz[1]).all()
     with pytest.raises(ConfigError, match="seat equilibrium"):  # one point: an error
         jaxseat.run({**cfg, "seat": {"angles": {"seat_back": 115.0}}}, progress=False)
+    md = jaxseat.run({**cfg, "analysis": {"kind": "modes"}}, progress=False)  # modes flag it too
+    assert md["equilibrium_ok"].values.tolist() == [True, False]
+    f = md["natural_frequency"].values
+    assert np.isfinite(f[0]).all() and np.isnan(f[1]).all() and f.shape == (2, 2, 5)
 
 
 @pytest.mark.slow  # ~30 s on a loaded core: settling of a 6-coordinate seat

@@ -168,14 +168,17 @@ def _equilibrium_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
 
 def _modes_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
     grid, points = _point_dicts(spec, include_accel=False)
-    reports = equilibria(spec, foam, points, grid, strict=True)
+    reports = equilibria(spec, foam, points, grid, strict=len(points) == 1)  # a grid flags points
     n = len(points)
     layout = seat_model(points[0], spec.extra, foam)
+    good = [r is not None and r.residual < 1e-9 and r.stable and r.plausible for r in reports]
     nq, nm = layout.n_q, layout.n_q - 1  # modes on the constraint tangent space
     freqs = np.full((n, 2, nm), np.nan)
     shapes = np.full((n, 2, nq, nm), np.nan)
     impulse = np.full((n, 2, nm), np.nan)
     for i, (p, r) in enumerate(zip(points, reports, strict=True)):
+        if not good[i]:  # no plausible equilibrium: NaN modes, equilibrium_ok false
+            continue
         model = seat_model(p, spec.extra, foam, q_guess=r.q)
         for j, v in enumerate(VARIANTS):
             f, sh = linear_modes(model, r.equilibrium, v)
@@ -204,9 +207,15 @@ def _modes_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
         ),
         "q": variable(
             (*g, "coordinate"),
-            unflatten(np.stack([r.q for r in reports]), grid),
+            unflatten(
+                np.stack([r.q if ok else np.full(nq, np.nan) for r, ok in zip(reports, good, strict=True)]),
+                grid,
+            ),
             ", ".join(layout.coordinate_units),
             "equilibrium",
+        ),
+        "equilibrium_ok": variable(
+            g, unflatten(np.asarray(good), grid), "1", "a converged, stable, plausible equilibrium (else NaN)"
         ),
     }
     coords = {
