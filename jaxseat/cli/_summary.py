@@ -22,7 +22,17 @@ ADVICE = {
     "solver_failure": "lower the excitation level or loosen steady_state.rtol; check the foam strains",
     "non-finite_state": "the state left the model's range (foam strain far beyond strain_max); "
     "lower the level",
+    # results without a per-point status: equilibria and modes (a Newton solve per grid point)
+    "equilibrium_not_found": "no stable, plausible equilibrium there (NaN values): the seat's equilibrium "
+    "branch folds within about 1 cm of foam thickness or profile depth; narrow or refine the grid "
+    "there, and run that point alone to see which check fails",
+    "not_stable": "the equilibrium is a saddle (reduced stiffness not positive definite); change the "
+    "seat geometry there (foam thickness, profile depth, seat-back angle)",
+    "not_plausible": "the posture fails a plausibility check (see the docs: model/seat); run that "
+    "point alone to see which",
 }
+# Variables whose min..max says nothing (shapes, scores): left out of the text summary.
+_NOT_SUMMARIZED = ("mode_displacement", "mode_rotation", "mode_motion", "mode_shape")
 
 
 def _scalar(x) -> float | int | bool | str:
@@ -56,6 +66,16 @@ def _quality(ds: xr.Dataset) -> dict:
             idle = int((~np.asarray(ds["converged"].values, dtype=bool) & (st == 0)).sum())
             if idle:
                 reasons["not_converged"] = idle
+    elif "converged" in ds:  # no status: a static solve per point (equilibrium)
+        missed = int((~np.asarray(ds["converged"].values, dtype=bool)).sum())
+        if missed:
+            reasons["equilibrium_not_found"] = missed
+    for flag in ("stable", "plausible"):
+        if flag in ds and "converged" in ds:
+            ok = np.asarray(ds["converged"].values, dtype=bool)
+            n = int((ok & ~np.asarray(ds[flag].values, dtype=bool)).sum())
+            if n:
+                reasons[f"not_{flag}"] = n
     if reasons:
         q["not_converged_by_reason"] = reasons
         q["advice"] = {r: ADVICE[r] for r in reasons if r in ADVICE}
@@ -103,7 +123,7 @@ def _table(ds: xr.Dataset, names=None) -> dict:
     """Scalar-per-point variables: value for a single point, min/max over a grid."""
     out = {}
     for k, v in ds.data_vars.items():
-        if names is not None and k not in names:
+        if (names is not None and k not in names) or k in _NOT_SUMMARIZED:
             continue
         if v.dtype.kind not in "fiub" or "freq_hz" in v.dims:
             continue
@@ -113,12 +133,34 @@ def _table(ds: xr.Dataset, names=None) -> dict:
             out[k] = {"value": _scalar(vals), "units": unit}
         elif vals.size <= 8 and v.ndim == 1:
             out[k] = {"values": [_scalar(x) for x in vals], "units": unit, "dim": v.dims[0]}
+            dim, each = v.dims[0], f"{v.dims[0]}_units"
+            if dim in ds.coords and ds[dim].dtype.kind in "US":  # named entries (segments, q)
+                out[k]["labels"] = [str(c) for c in ds[dim].values]
+                units = ds[each].values if each in ds.coords else [unit] * vals.size  # q: mixed units
+                out[k]["units_each"] = [str(u) for u in units]
         elif vals.size <= 24 and v.ndim == 2 and not k.startswith(("mode_shape", "points")):
             rows = {str(_scalar(c)): [_scalar(x) for x in vals[i]] for i, c in enumerate(v[v.dims[0]].values)}
             out[k] = {"rows": rows, "units": unit, "dims": list(v.dims)}
         elif np.isfinite(vals).any():
             out[k] = {"min": _scalar(np.nanmin(vals)), "max": _scalar(np.nanmax(vals)), "units": unit}
     return out
+
+
+def _modes(ds: xr.Dataset) -> dict:
+    """Frequency and dominant motion of each mode, per variant (results of one seat)."""
+    fn, lab = ds["natural_frequency"], ds["mode_label"]
+    if set(fn.dims) - {"variant", "mode"}:
+        return {}
+    variants = [str(v) for v in fn["variant"].values] if "variant" in fn.dims else [""]
+    out = {}
+    for v in variants:
+        f = fn.sel(variant=v) if v else fn
+        lb = lab.sel(variant=v) if v else lab
+        out[v or "modes"] = [
+            {"mode": int(m), "freq_hz": _scalar(x), "motion": str(b)}
+            for m, x, b in zip(f["mode"].values, f.values, lb.values, strict=True)
+        ]
+    return {"modes": out}
 
 
 def _continuation(ds: xr.Dataset) -> dict:
@@ -166,6 +208,8 @@ def summarize(ds: xr.Dataset) -> dict:
     elif kind == "frequency_response":
         s.update(_frequency_response(ds))
     else:
+        if kind == "modes" and "mode_label" in ds:
+            s.update(_modes(ds))
         s["values"] = _table(ds)
     s["quality"] = _quality(ds)
     return s
@@ -209,12 +253,20 @@ def format_summary(s: dict) -> str:
                     else ", did not reach the end (raise continuation.max_points)"
                 )
             )
+    for variant, rows in s.get("modes", {}).items():
+        lines.append(
+            f"  modes ({variant}): "
+            + "; ".join(f"{r['mode']} {r['freq_hz']:.4g} Hz {r['motion']}" for r in rows)
+        )
     for k, v in s.get("values", {}).items():
         unit = (
             f" {v['units']}" if v["units"] not in ("", "1") else (" (fraction)" if k == "compression" else "")
         )
         if "value" in v:
             lines.append(f"  {k:<28} {_fmt_value(v['value'])}{unit}")
+        elif "units_each" in v:
+            each = zip(v["labels"], v["values"], v["units_each"], strict=True)
+            lines.append(f"  {k:<28} " + ", ".join(f"{n} {_fmt_value(x)} {u}" for n, x, u in each))
         elif "values" in v:
             lines.append(f"  {k:<28} [{', '.join(_fmt_value(x) for x in v['values'])}]{unit} over {v['dim']}")
         elif "rows" in v:

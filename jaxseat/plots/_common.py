@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import xarray as xr
 
 HARMONIC_MARKERS = {1: "x", 2: "+", 3: "o"}
@@ -21,6 +22,7 @@ DIRECTION_STYLE = {
     "independent": dict(linestyle="-", alpha=1.0, fill=True),
 }
 MM = 1e3  # m -> mm
+STICK_NAMES = {"A": "neck", "B": "hip", "C": "knee", "D": "foot"}  # the seat's stick figure
 
 
 def _pyplot():
@@ -43,3 +45,12 @@ def _save(fig, path: str | Path, dpi: int = 130) -> Path:
 def bad_points(ds: xr.Dataset) -> xr.DataArray:
     """True where a steady state failed (status != 0) or did not converge."""
     return (ds["status"] != 0) | ~ds["converged"].astype(bool)
+
+
+def points_by_letter(da: xr.DataArray, dim: str = "point") -> dict[str, np.ndarray]:
+    """{letter of the paper's figures: values} along ``dim`` of a seat result. Results name their
+    points (neck, hip, …) and keep the letters in a ``<dim>_label`` coordinate; older results
+    used the letters as the coordinate itself."""
+    lab = f"{dim}_label"
+    letters = da[lab].values if lab in da.coords else da[dim].values
+    return {str(p): da.isel({dim: i}).values for i, p in enumerate(letters)}

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from ._common import MM, _pyplot, _save, bad_points
+from ._common import MM, STICK_NAMES, _pyplot, _save, bad_points, points_by_letter
 from ._response import plot_response_axes
 from ._seat_geometry import STICK_POINTS, _draw_seat, _finish_geometry_axes, _window, seat_geometry
 
@@ -88,8 +88,9 @@ def _deflection_panel(ax, d: xr.Dataset, x_eq, geo: dict, lims, phases_deg, disp
     """One Fig. 11 panel at the frequency of ``d`` (one grid point): the displaced stick figures,
     the moving seat, the point paths and the equilibrium; returns whether the point is bad."""
     x_lim, z_lim = lims
-    amp = d["point_motion"].sel(point=list(STICK_POINTS)).values  # (4, 2)
-    ph = d["point_motion_phase"].sel(point=list(STICK_POINTS)).values
+    amp_by, ph_by = points_by_letter(d["point_motion"]), points_by_letter(d["point_motion_phase"])
+    amp = np.array([amp_by[p] for p in STICK_POINTS])  # (4, 2)
+    ph = np.array([ph_by[p] for p in STICK_POINTS])
     X = amp * np.exp(1j * ph)
     zb = complex(float(d["base_amplitude"]) * 1j)  # z = (a/w^2) cos(wt + pi/2)
     s = _nice_scale(display_motion / np.nanmax(amp)) if np.isfinite(amp).any() else 1.0
@@ -119,8 +120,12 @@ def _deflection_panel(ax, d: xr.Dataset, x_eq, geo: dict, lims, phases_deg, disp
         label="equilibrium",
     )
     for p, xy in zip(STICK_POINTS, x_eq, strict=True):
-        ax.annotate(p, xy, textcoords="offset points", xytext=(-12, 6), fontsize=9, weight="bold")
-    amps_mm = ", ".join(f"{p} {np.hypot(*a) * MM:.2f}" for p, a in zip(STICK_POINTS, amp, strict=True))
+        ax.annotate(
+            STICK_NAMES[p], xy, textcoords="offset points", xytext=(-12, 6), fontsize=8, weight="bold"
+        )
+    amps_mm = ", ".join(
+        f"{STICK_NAMES[p]} {np.hypot(*a) * MM:.2f}" for p, a in zip(STICK_POINTS, amp, strict=True)
+    )
     ax.text(
         0.98,
         0.98,
@@ -159,7 +164,8 @@ def plot_fig11(
         ds = ds.isel(direction=0)
     geo = seat_geometry(fr_ds)
     eqp = ds["equilibrium_points"]
-    x_eq = np.array([eqp.sel(all_point=p).values for p in STICK_POINTS])
+    eq_by = points_by_letter(eqp, "all_point")
+    x_eq = np.array([eq_by[p] for p in STICK_POINTS])
     lims = _window(eqp.values)
     n = len(freqs)
     ncols = n if n <= 3 else 2

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from ._common import _pyplot, _save
+from ._common import STICK_NAMES, _pyplot, _save, points_by_letter
 
 STICK_POINTS = ("A", "B", "C", "D")  # neck, hip, knee, foot
 DEFAULT_GEOMETRY = dict(seat_pan=4.0, seat_back=110.0, floor_pan=40.0, corner_x=0.899, depth=0.163)
@@ -155,10 +155,11 @@ def _posture_text(eq_ds: xr.Dataset, strains: np.ndarray) -> str:
     q = eq_ds["q"].values
     nb = eq_ds.sizes["element_bottom"]
     deg = np.rad2deg(q[2:])
+    bodies = [str(b) for b in eq_ds["segment"].values] if "segment" in eq_ds.coords else ["θ₁", "θ₂", "θ₃"]
     return "\n".join(
         [
-            f"hip B = ({q[0] * 1e3:.1f}, {q[1] * 1e3:.1f}) mm",
-            f"θ₁, θ₂, θ₃ = {deg[0]:.2f}°, {deg[1]:.2f}°, {deg[2]:.2f}°",
+            f"H-point (hip) x, z = {q[0] * 1e3:.1f}, {q[1] * 1e3:.1f} mm",
+            "angles " + ", ".join(f"{n} {d:.2f}°" for n, d in zip(bodies, deg, strict=False)),
             f"floor force = {float(eq_ds['floor_force']):.1f} N",
             f"bottom strains {strains[:nb].min():.3f}…{strains[:nb].max():.3f}, "
             f"Σ F = {float(eq_ds['force_bottom'].sum()):.0f} N",
@@ -179,7 +180,7 @@ def plot_posture(eq_ds: xr.Dataset, path: str | Path, title: str | None = None) 
     """
     plt = _pyplot()
     pts = eq_ds["points"]
-    pxz = {p: pts.sel(point=p).values for p in pts["point"].values}
+    pxz = points_by_letter(pts)
     geo = seat_geometry(eq_ds)
     fig, ax = plt.subplots(figsize=(8.2, 5.9))
     x_lim, z_lim = _window(pts.values)
@@ -194,7 +195,7 @@ def plot_posture(eq_ds: xr.Dataset, path: str | Path, title: str | None = None) 
     gx = np.array([pxz[g] for g in ("G1", "G2", "G3") if g in pxz])
     ax.plot(gx[:, 0], gx[:, 1], "P", color="tab:red", ms=9, zorder=6, label="centres of mass")
     for p, off in zip(STICK_POINTS, ((-14, 6), (-14, -14), (6, 6), (6, -12)), strict=True):
-        ax.annotate(p, pxz[p], textcoords="offset points", xytext=off, fontsize=10, weight="bold")
+        ax.annotate(STICK_NAMES[p], pxz[p], textcoords="offset points", xytext=off, fontsize=9, weight="bold")
     ax.text(
         0.98,
         0.98,

@@ -14,12 +14,11 @@ import xarray as xr
 from ..io._config import ModelSection, RunSpec
 from ..io._results import unflatten, variable
 from ..io._schema import ConfigError
-from ..models.seat._model import COORDINATES, SeatOccupant
+from ..models.seat._model import SeatOccupant
 from ._address import Address
 from ._base import model_parameters
 from ._foam import FoamModelSetup, foam_from_spec
 from ._seat_analyses import (
-    ALL_POINTS,
     TRANSIENT_KEYS,
     _equilibrium_dataset,
     _models_at_equilibrium,
@@ -27,9 +26,10 @@ from ._seat_analyses import (
     _transient_dataset,
     equilibria,
 )
-from ._seat_config import OCCUPANT_GROUPS, SEAT_KEYS, SEGMENTS, parse_seat, point_dicts, seat_addresses
+from ._seat_config import OCCUPANT_GROUPS, SEAT_KEYS, parse_seat, point_dicts, seat_addresses
+from ._seat_results import SEGMENT_OF, coordinate_coords, point_coords, q_units
 
-POINT_LABELS = ("A", "B", "C", "D")  # neck, hip, knee, foot
+POINT_LABELS = ("A", "B", "C", "D")  # neck, hip, knee, foot (see _seat_results.POINT_NAMES)
 RELATIVE_OUTPUTS = ("hip_x", "hip_z", "neck_x")  # outputs stored as <name>, <name>_phase
 
 
@@ -64,7 +64,7 @@ def _harmonic_variables(coeffs, z1, d3) -> dict:
     return data
 
 
-def _ratio_variables(coeffs, z1, zdd1, d3) -> dict:
+def _ratio_variables(coeffs, z1, zdd1, d3, angles: list[int]) -> dict:
     """Transmissibilities, apparent mass, point motions and segment angles (harmonic 1)."""
     neck_z = coeffs[..., 3, 1] + z1
     data = {}
@@ -92,11 +92,15 @@ def _ratio_variables(coeffs, z1, zdd1, d3) -> dict:
         (*d3, "point", "axis"),
         a,
         "m",
-        "harmonic-1 amplitude of A, B, C, D (absolute z; x relative = absolute)",
+        "harmonic-1 amplitude of the neck, hip, knee and foot (absolute z; x relative = absolute)",
     )
-    data["point_motion_phase"] = variable((*d3, "point", "axis"), ph, "rad", "harmonic-1 phase of A, B, C, D")
-    a, ph = _amp_phase(coeffs[..., 8:11, 1])
-    data["angle"] = variable((*d3, "segment"), a, "rad", "harmonic-1 amplitude of the segment angles")
+    data["point_motion_phase"] = variable(
+        (*d3, "point", "axis"), ph, "rad", "harmonic-1 phase of the neck, hip, knee and foot"
+    )
+    a, ph = _amp_phase(coeffs[..., angles, 1])
+    data["angle"] = variable(
+        (*d3, "segment"), np.rad2deg(a), "deg", "harmonic-1 amplitude of the body angles"
+    )
     data["angle_phase"] = variable((*d3, "segment"), ph, "rad", "harmonic-1 phase of the segment angles")
     return data
 
@@ -163,13 +167,15 @@ class SeatSetup(FoamModelSetup):
         shape = coeffs.shape[:-2]
         z1 = np.broadcast_to(1j * acc / omega**2, shape)  # z = -(a/w^2) sin(wt) = (a/w^2) cos(wt + pi/2)
         zdd1 = np.broadcast_to(-1j * acc, shape)  # base acceleration a sin(wt) = a cos(wt - pi/2)
-        head = _harmonic_variables(coeffs, z1, d3) | _ratio_variables(coeffs, z1, zdd1, d3)
+        names = models.output_names
+        angles = [i for i, o in enumerate(names) if o in SEGMENT_OF]
+        head = _harmonic_variables(coeffs, z1, d3) | _ratio_variables(coeffs, z1, zdd1, d3, angles)
         mgrid = {k: v for k, v in grid.items() if k != "accel_g"}
         mg = tuple(mgrid)
         q_eq = np.asarray(models.q_guess)
         tail = {
             "q_equilibrium": variable(
-                (*mg, "coordinate"), unflatten(q_eq, mgrid), "m, m, rad, rad, rad", "equilibrium"
+                (*mg, "coordinate"), unflatten(q_eq, mgrid), q_units(models), "equilibrium (SI units)"
             ),
             "equilibrium_points": variable(
                 (*mg, "all_point", "axis"),
@@ -179,11 +185,13 @@ class SeatSetup(FoamModelSetup):
             ),
         }
         coords = {
-            "point": xr.Variable("point", list(POINT_LABELS), {"long_name": "A neck, B hip, C knee, D foot"}),
-            "all_point": xr.Variable("all_point", list(ALL_POINTS)),
+            **point_coords(models, "point", POINT_LABELS),
+            **point_coords(models, "all_point"),
             "axis": xr.Variable("axis", ["x", "z"]),
-            "segment": xr.Variable("segment", list(SEGMENTS)),
-            "coordinate": xr.Variable("coordinate", list(COORDINATES)),
+            "segment": xr.Variable(
+                "segment", [SEGMENT_OF[names[i]] for i in angles], {"long_name": "rigid body"}
+            ),
+            **coordinate_coords(models),
         }
         return head, tail, coords
 

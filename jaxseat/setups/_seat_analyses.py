@@ -15,7 +15,7 @@ from ..foam._law import FoamParams
 from ..io._config import RunSpec
 from ..io._results import coords_for, unflatten, variable
 from ..io._schema import ConfigError, Key, nonneg, positive
-from ..models.seat._model import COORDINATE_UNITS, COORDINATES, N_Q, SeatOccupant
+from ..models.seat._model import SeatOccupant
 from ..models.seat._statics import (
     EquilibriumError,
     EquilibriumReport,
@@ -26,8 +26,20 @@ from ..models.seat._statics import (
 )
 from ._base import point_values
 from ._seat_config import point_dicts, seat_model
+from ._seat_results import (
+    MODE_SCALE,
+    MOTIONS,
+    coordinate_coords,
+    mode_labels,
+    mode_motions,
+    mode_point_shapes,
+    motion_coords,
+    point_coords,
+    q_units,
+    segment_angles_deg,
+    segment_coords,
+)
 
-ALL_POINTS = ("A", "B", "C", "D", "G1", "G2", "G3")
 VARIANTS = ("elastic", "viscoelastic")
 
 TRANSIENT_KEYS = {
@@ -92,7 +104,9 @@ def _models_at_equilibrium(spec, foam, points, reports) -> SeatOccupant:
 def _equilibrium_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
     grid, points = _point_dicts(spec, include_accel=False)
     reports = equilibria(spec, foam, points, grid, strict=len(points) == 1)
+    model = seat_model(points[0], spec.extra, foam)  # names and sizes (coordinates, points)
     nb, nk = spec.extra["elements"]["bottom"], spec.extra["elements"]["back"]
+    nq, npt = model.n_q, len(model.point_names)
     g = tuple(grid)
 
     def stack(fn, shape, dtype=float):
@@ -102,12 +116,23 @@ def _equilibrium_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
                 out[i] = fn(r)
         return unflatten(out, grid)
 
+    q = stack(lambda r: r.q, (nq,))
     data = {
         "q": variable(
             (*g, "coordinate"),
-            stack(lambda r: r.q, (N_Q,)),
-            "m, m, rad, rad, rad",
-            "static equilibrium: hip (xi, zeta) in the seat frame and segment angles from +x",
+            q,
+            q_units(model),
+            "static equilibrium coordinates in SI units (per coordinate: coordinate_units): the "
+            "H-point (xi, zeta) in the seat frame and the body angles from +x",
+        ),
+        "segment_angle": variable(
+            (*g, "segment"), segment_angles_deg(q), "deg", "body angles from +x (seat frame), q[2:] in deg"
+        ),
+        "h_point_x": variable(
+            g, q[..., 0], "m", "H-point (hip joint B) forward of the seat corner O, seat frame (= q xi)"
+        ),
+        "h_point_z": variable(
+            g, q[..., 1], "m", "H-point height: hip joint B above the seat corner O, seat frame (= q zeta)"
         ),
         "strain_bottom": variable(
             (*g, "element_bottom"), stack(lambda r: r.strains[:nb], (nb,)), "1", "seat-bottom foam strains"
@@ -126,15 +151,33 @@ def _equilibrium_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
             g, stack(lambda r: r.lam, ()), "N", "lambda (force = lambda*grad phi)"
         ),
         "residual": variable(g, stack(lambda r: r.residual, ()), "N", "norm of the equilibrium equations"),
-        "hip_above_pan": variable(
-            g, stack(lambda r: r.hip_above_pan, ()), "m", "H-point height above the pan"
+        "hip_distance_to_pan": variable(
+            g,
+            stack(lambda r: r.hip_above_pan, ()),
+            "m",
+            "perpendicular distance of the hip joint B from the seat-pan line (tilted; not h_point_z)",
         ),
-        "hip_in_front_of_back": variable(
-            g, stack(lambda r: r.hip_in_front_of_back, ()), "m", "H-point distance in front of the back"
+        "hip_distance_to_back": variable(
+            g,
+            stack(lambda r: r.hip_in_front_of_back, ()),
+            "m",
+            "perpendicular distance of the hip joint B in front of the seat-back line",
         ),
-        "foot_height": variable(g, stack(lambda r: r.foot_floor[1], ()), "m", "y_f: foot above the floor"),
+        "foot_above_floor": variable(
+            g,
+            stack(lambda r: r.foot_floor[1], ()),
+            "m",
+            "y_f: foot point D above the floor level (floor_depth below O); the foot rests on the "
+            "toe board rising forward of the floor corner, so y_f > 0",
+        ),
+        "foot_from_floor_corner": variable(
+            g,
+            stack(lambda r: r.foot_floor[0], ()),
+            "m",
+            "x_f: foot point D forward of the floor/toe-board corner (negative: behind it)",
+        ),
         "points": variable(
-            (*g, "point", "axis"), stack(lambda r: r.points, (7, 2)), "m", "body points in the seat frame"
+            (*g, "point", "axis"), stack(lambda r: r.points, (npt, 2)), "m", "body points in the seat frame"
         ),
         "stable": variable(
             g,
@@ -151,10 +194,11 @@ def _equilibrium_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
     }
     coords = {
         **coords_for(grid, spec.units),
-        "coordinate": xr.Variable("coordinate", list(COORDINATES), {"units": ", ".join(COORDINATE_UNITS)}),
+        **coordinate_coords(model),
+        **segment_coords(model),
         "element_bottom": xr.Variable("element_bottom", np.arange(1, nb + 1)),
         "element_back": xr.Variable("element_back", np.arange(1, nk + 1)),
-        "point": xr.Variable("point", list(ALL_POINTS)),
+        **point_coords(model),
         "axis": xr.Variable("axis", ["x", "z"]),
     }
     return xr.Dataset(data, coords=coords)
@@ -163,18 +207,24 @@ def _equilibrium_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
 def _modes_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
     grid, points = _point_dicts(spec, include_accel=False)
     reports = equilibria(spec, foam, points, grid, strict=True)
-    n = len(points)
-    freqs = np.full((n, 2, 4), np.nan)
-    shapes = np.full((n, 2, N_Q, 4), np.nan)
-    impulse = np.full((n, 2, 4), np.nan)
-    for i, (p, r) in enumerate(zip(points, reports, strict=True)):
-        model = seat_model(p, spec.extra, foam, q_guess=r.q)
+    models = [seat_model(p, spec.extra, foam, q_guess=r.q) for p, r in zip(points, reports, strict=True)]
+    m0 = models[0]
+    n, nq, npt, nm = len(points), m0.n_q, len(m0.point_names), m0.n_q - 1
+    freqs, impulse = np.full((n, 2, nm), np.nan), np.full((n, 2, nm), np.nan)
+    shapes = np.full((n, 2, nq, nm), np.nan)
+    disp = np.full((n, 2, nm, npt, 2), np.nan)
+    scores = np.full((n, 2, nm, len(MOTIONS)), np.nan)
+    for i, (model, r) in enumerate(zip(models, reports, strict=True)):
         for j, v in enumerate(VARIANTS):
             f, sh = linear_modes(model, r.equilibrium, v)
-            freqs[i, j], shapes[i, j] = np.asarray(f), np.asarray(sh)
+            freqs[i, j] = np.asarray(f)
+            disp[i, j], shapes[i, j] = mode_point_shapes(model, r.q, sh)
+            scores[i, j] = mode_motions(model, disp[i, j], shapes[i, j])
             fi = impulse_frequencies(model, r.equilibrium, v)
-            impulse[i, j, : len(fi)] = fi[:4]
+            impulse[i, j, : min(len(fi), nm)] = fi[:nm]
     g = tuple(grid)
+    q = np.stack([r.q for r in reports])
+    scale = f"scaled so the point that moves most moves {MODE_SCALE:g} m; largest point component positive"
     data = {
         "natural_frequency": variable(
             (*g, "variant", "mode"),
@@ -188,24 +238,50 @@ def _modes_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
             "Hz",
             "natural frequency from the impulse response of the undamped system (FFT peaks)",
         ),
+        "mode_label": variable(
+            (*g, "variant", "mode"),
+            unflatten(mode_labels(scores), grid),
+            "",
+            "dominant motion of the mode (largest of mode_motion; see the docs: model/seat_results)",
+        ),
+        "mode_displacement": variable(
+            (*g, "variant", "mode", "point", "axis"),
+            unflatten(disp, grid),
+            "m",
+            f"mode shape as body-point displacements (seat frame), {scale}",
+        ),
+        "mode_rotation": variable(
+            (*g, "variant", "mode", "segment"),
+            unflatten(np.rad2deg(np.moveaxis(shapes[:, :, 2:], 2, 3)), grid),
+            "deg",
+            f"body rotations of the mode shape, {scale}",
+        ),
+        "mode_motion": variable(
+            (*g, "variant", "mode", "motion"),
+            unflatten(scores, grid),
+            "m",
+            "displacement each candidate motion gives a body point in the mode (the label is the largest)",
+        ),
         "mode_shape": variable(
             (*g, "variant", "coordinate", "mode"),
             unflatten(shapes, grid),
-            "m, m, rad, rad, rad",
-            "mass-normalized mode shapes in q (largest component positive)",
+            q_units(m0),
+            f"mode shapes in q (per coordinate: coordinate_units), {scale}",
         ),
-        "q": variable(
-            (*g, "coordinate"),
-            unflatten(np.stack([r.q for r in reports]), grid),
-            "m, m, rad, rad, rad",
-            "equilibrium",
+        "q": variable((*g, "coordinate"), unflatten(q, grid), q_units(m0), "equilibrium (SI units)"),
+        "segment_angle": variable(
+            (*g, "segment"), unflatten(segment_angles_deg(q), grid), "deg", "equilibrium body angles from +x"
         ),
     }
     coords = {
         **coords_for(grid, spec.units),
         "variant": xr.Variable("variant", list(VARIANTS)),
-        "mode": xr.Variable("mode", np.arange(1, 5)),
-        "coordinate": xr.Variable("coordinate", list(COORDINATES)),
+        "mode": xr.Variable("mode", np.arange(1, nm + 1)),
+        **coordinate_coords(m0),
+        **segment_coords(m0),
+        **point_coords(m0),
+        "axis": xr.Variable("axis", ["x", "z"]),
+        **motion_coords(),
     }
     ds = xr.Dataset(data, coords=coords)
     ds["variant"].attrs["long_name"] = (
@@ -263,7 +339,7 @@ def _transient_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
     if tr["initial_speed"] > 0:  # a velocity kick on the constraint tangent space
         basis = np.asarray(model.tangent_basis(eq.q))
         v = basis @ np.random.default_rng(0).standard_normal(basis.shape[1])
-        y0 = y0.at[N_Q : 2 * N_Q].set(tr["initial_speed"] * v / np.linalg.norm(v))
+        y0 = y0.at[model.n_q : 2 * model.n_q].set(tr["initial_speed"] * v / np.linalg.norm(v))
     n = int(round(tr["duration"] * tr["sample_rate"])) + 1
     ts = jnp.linspace(0.0, tr["duration"], n)
     drive = Harmonic(jnp.asarray(tr["freq_hz"]), jnp.asarray(accel))
@@ -276,7 +352,10 @@ def _transient_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
     nb = spec.extra["elements"]["bottom"]
     t = ("time",)
     data = {
-        "q": variable((*t, "coordinate"), arr["q"], "m, m, rad, rad, rad", "generalized coordinates"),
+        "q": variable((*t, "coordinate"), arr["q"], q_units(model), "generalized coordinates (SI units)"),
+        "segment_angle": variable(
+            (*t, "segment"), segment_angles_deg(arr["q"]), "deg", "body angles from +x (seat frame)"
+        ),
         "points": variable((*t, "point", "axis"), arr["points"], "m", "body points in the seat frame"),
         "constraint_residual": variable(
             t, arr["constraint"], "m", "floor-pan constraint phi (0 on the floor)"
@@ -294,8 +373,9 @@ def _transient_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
     }
     coords = {
         "time": xr.Variable("time", np.asarray(ts), {"units": "s"}),
-        "coordinate": xr.Variable("coordinate", list(COORDINATES)),
-        "point": xr.Variable("point", list(ALL_POINTS)),
+        **coordinate_coords(model),
+        **segment_coords(model),
+        **point_coords(model),
         "axis": xr.Variable("axis", ["x", "z"]),
         "element_bottom": xr.Variable("element_bottom", np.arange(1, nb + 1)),
         "element_back": xr.Variable("element_back", np.arange(1, spec.extra["elements"]["back"] + 1)),

@@ -1,0 +1,158 @@
+"""Seat results a user can read (issue 15, item 7): named points with the paper's letters, one
+H-point definition, body angles in degrees, modes as point displacements labelled by their
+dominant motion, names that say what they are; generic over a head and a pivoting back."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import jaxseat
+from jaxseat.models.seat import Occupant, Seat, SeatOccupant
+from jaxseat.setups import load_config
+from jaxseat.setups._seat import SeatSetup
+from jaxseat.setups._seat_results import (
+    MODE_SCALE,
+    MOTIONS,
+    mode_labels,
+    mode_motions,
+    mode_point_shapes,
+    point_coords,
+    segments,
+)
+
+DEG = np.pi / 180.0
+Q_PAPER = (0.1153, 0.1210, 110.41 * DEG, 7.80 * DEG, -31.90 * DEG)
+Q_BOTH = (0.1271, 0.1206, 101.14 * DEG, 7.85 * DEG, -29.21 * DEG, 103.15 * DEG, 101.12 * DEG)
+PAPER = SeatOccupant(q_guess=jnp.asarray(Q_PAPER))
+BOTH = SeatOccupant(
+    Occupant(head=True), Seat(seat_back_angle=100 * DEG, back_pivot=True), q_guess=jnp.asarray(Q_BOTH)
+)
+
+
+def test_points_are_named_and_keep_the_paper_letters():
+    c = point_coords(PAPER)
+    assert list(c["point"].values) == ["neck", "hip", "knee", "foot", "torso_com", "femur_com", "shin_com"]
+    assert list(c["point_label"].values) == ["A", "B", "C", "D", "G1", "G2", "G3"]
+    h = point_coords(BOTH)
+    assert list(h["point"].values)[-2:] == ["head_top", "head_com"]
+    assert list(h["point_label"].values)[-2:] == ["E", "G4"]
+    assert segments(PAPER) == ["torso", "femur", "shin"]
+    assert segments(BOTH) == ["torso", "femur", "shin", "head", "seat_back"]
+
+
+@pytest.mark.parametrize(
+    "model,coordinate,label",
+    [
+        (PAPER, "zeta", "vertical"),  # the whole body moves up: the hip's vertical motion
+        (PAPER, "xi", "fore-aft"),
+        (PAPER, "theta1", "pitch"),  # torso turns about the hip
+        (PAPER, "theta2", "knee/leg"),  # thigh turns about the hip
+        (BOTH, "theta_head", "head"),
+        (BOTH, "theta_back", "seat back"),
+    ],
+)
+def test_mode_label_names_the_coordinate_that_moves(model, coordinate, label):
+    """A shape moving one coordinate gets that motion's label; its point displacements are the
+    finite-difference motion of the points, scaled to MODE_SCALE at the point that moves most."""
+    q = np.asarray(model.q_guess)
+    shape = np.zeros((model.n_q, 1))
+    shape[list(model.coordinates).index(coordinate), 0] = 1.0
+    disp, qs = mode_point_shapes(model, q, shape)
+    scores = mode_motions(model, disp, qs)
+    largest = max(np.max(np.linalg.norm(disp[0], axis=-1)), np.nan_to_num(scores[0, -1]))  # back com
+    assert largest == pytest.approx(MODE_SCALE, rel=1e-12)
+    h = 1e-7
+    fd = (
+        np.asarray(model.points(jnp.asarray(q + h * qs[:, 0]))) - np.asarray(model.points(jnp.asarray(q)))
+    ) / h
+    np.testing.assert_allclose(disp[0], fd, atol=1e-8)
+    assert mode_labels(scores)[0] == label
+    assert scores.shape == (1, len(MOTIONS))
+
+
+def test_mode_labels_of_nan_modes_are_empty():
+    assert list(mode_labels(np.array([[np.nan] * len(MOTIONS), [0.1, 0.2, 0, 0, np.nan, np.nan]]))) == [
+        "",
+        "fore-aft",
+    ]
+
+
+def _fake_response(model: SeatOccupant, accel=0.5):
+    """SeatSetup's frequency-response layout from synthetic harmonic coefficients."""
+    spec = load_config(
+        {
+            "model": "seat_occupant",
+            "excitation": {"accel_g": 0.05},
+            "sweep": {"freq_hz": [4.0, 6.0], "harmonics": 2},
+        }
+    )
+    rng = np.random.default_rng(0)
+    n_out = len(model.output_names)
+    coeffs = rng.standard_normal((1, 2, n_out, 3)) + 1j * rng.standard_normal((1, 2, n_out, 3))
+    models = jax.tree.map(lambda x: jnp.asarray(x)[None], model)
+    return coeffs, SeatSetup().response_variables(spec, {}, coeffs, np.asarray(accel), models)
+
+
+@pytest.mark.parametrize("model", [PAPER, BOTH], ids=["paper", "head_and_back"])
+def test_frequency_response_angles_in_degrees_and_named_points(model):
+    coeffs, (head, tail, coords) = _fake_response(model)
+    names = model.output_names
+    angles = [i for i, o in enumerate(names) if o.startswith("theta")]
+    assert head["angle"].attrs["units"] == "deg" and head["angle_phase"].attrs["units"] == "rad"
+    np.testing.assert_allclose(head["angle"].values, np.rad2deg(np.abs(coeffs[..., angles, 1])))
+    assert list(coords["segment"].values) == segments(model)
+    assert list(coords["point"].values) == ["neck", "hip", "knee", "foot"]
+    assert list(coords["point_label"].values) == ["A", "B", "C", "D"]
+    assert list(coords["all_point"].values) == point_coords(model)["point"].values.tolist()
+    assert list(coords["coordinate"].values) == list(model.coordinates)
+    assert tail["q_equilibrium"].attrs["units"] == ", ".join(model.coordinate_units)
+
+
+@pytest.fixture(scope="module")
+def equilibrium():
+    return jaxseat.run({"model": "seat_occupant", "analysis": {"kind": "equilibrium"}})
+
+
+def test_equilibrium_has_one_h_point_and_says_what_each_distance_is(equilibrium):
+    ds = equilibrium
+    q = ds["q"].values
+    # the H-point is the hip joint B = (xi, zeta) in the seat frame: one meaning
+    assert float(ds["h_point_z"]) == q[1] and float(ds["h_point_x"]) == q[0]
+    np.testing.assert_allclose(ds["points"].sel(point="hip").values, q[:2], atol=1e-15)
+    assert float(ds["h_point_z"]) == pytest.approx(0.1210, abs=2e-4)
+    # the perpendicular distances of the plausibility checks, from the lines' normals (Table 2)
+    a, ts = 4 * DEG, 110 * DEG
+    assert float(ds["hip_distance_to_pan"]) == pytest.approx(q[:2] @ [-np.sin(a), np.cos(a)], abs=1e-12)
+    assert float(ds["hip_distance_to_back"]) == pytest.approx(q[:2] @ [np.sin(ts), -np.cos(ts)], abs=1e-12)
+    # the foot's height above the floor level (0.163 m below O): positive on the toe board
+    foot = ds["points"].sel(point="foot").values
+    assert float(ds["foot_above_floor"]) == pytest.approx(foot[1] + 0.163, abs=1e-12)
+    assert float(ds["foot_from_floor_corner"]) == pytest.approx(foot[0] - 0.899, abs=1e-12)
+    for old in ("hip_above_pan", "hip_in_front_of_back", "foot_height"):
+        assert old not in ds
+    assert list(ds["point_label"].values) == ["A", "B", "C", "D", "G1", "G2", "G3"]
+
+
+def test_equilibrium_angles_in_degrees_with_units(equilibrium):
+    ds = equilibrium
+    assert ds["segment_angle"].attrs["units"] == "deg"
+    np.testing.assert_allclose(ds["segment_angle"].values, [110.41, 7.80, -31.90], atol=0.02)
+    assert list(ds["coordinate_units"].values) == ["m", "m", "rad", "rad", "rad"]
+    assert ds["q"].attrs["units"] == "m, m, rad, rad, rad"
+
+
+@pytest.mark.slow  # ~50 s on one core (impulse responses); the labelling rule: the tests above
+def test_modes_dataset_labels_the_default_seat():
+    md = jaxseat.run({"model": "seat_occupant", "analysis": {"kind": "modes"}})
+    v = md.sel(variant="viscoelastic")
+    assert list(v["mode_label"].values) == ["pitch", "knee/leg", "pitch", "vertical"]
+    disp = v["mode_displacement"].values
+    np.testing.assert_allclose(np.max(np.linalg.norm(disp, axis=-1), axis=(-1)), MODE_SCALE, rtol=1e-12)
+    assert md["mode_rotation"].attrs["units"] == "deg"
+    # the shape in q and the point displacements are the same motion
+    jac = np.asarray(jax.jacfwd(PAPER.points)(jnp.asarray(md["q"].values)))
+    for k in range(4):
+        np.testing.assert_allclose(
+            np.einsum("pan,n->pa", jac, v["mode_shape"].isel(mode=k).values), disp[k], atol=1e-12
+        )
