@@ -2,7 +2,8 @@
 
 Path x mode (docs: gradients): transient ``steady_state`` -- forward mode; ``shooting`` -- forward
 mode with the default ``adjoint="forward"``, reverse mode with ``adjoint="recursive"``;
-``integrate`` -- both. Every other pairing raises an error that names the setting to change.
+``integrate`` -- both; ``harmonic_balance`` -- both with the default settings. Every other pairing
+raises an error that names the setting to change.
 """
 
 from __future__ import annotations
@@ -98,6 +99,33 @@ def test_shooting_grad_jacfwd_fd():
     assert fwd == pytest.approx(ss, rel=1e-4)  # the two paths agree on the same orbit
 
 
-def test_harmonic_balance_placeholder():
-    """Harmonic balance is merged separately; its row in docs/gradients.md is a placeholder."""
-    assert not hasattr(jaxseat, "harmonic_balance") or callable(jaxseat.harmonic_balance)
+def _hb_amp(c, floquet="none"):
+    """Harmonic-1 amplitude (m) by harmonic balance, 3 Hz, 0.05 g (``floquet`` as in the settings:
+    the multipliers are diagnostics outside the derivative, so "none" only saves time)."""
+    drive = jaxseat.Harmonic(jnp.asarray(3.0), jnp.asarray(0.05 * 9.81))
+    settings = jaxseat.SteadyStateSettings(harmonics=2, rtol=1e-10, atol=1e-12)
+    hb = jaxseat.HarmonicBalanceSettings(floquet=floquet)
+    block = jaxseat.FoamBlock(2.5, c)
+    return jnp.abs(jaxseat.harmonic_balance(block, drive, settings=settings, hb=hb).coeffs[0, 1])
+
+
+@pytest.mark.parametrize(
+    "floquet",
+    # the default ("monodromy") adds a monodromy solve per call: ~5 s more, with the slow tests
+    ["none", pytest.param("monodromy", marks=pytest.mark.slow)],
+)
+def test_harmonic_balance_grad_jacfwd_fd(floquet):
+    """Harmonic balance: both modes (implicit function theorem at the balanced orbit) agree with
+    each other and with a central difference; one compiled program serves all three."""
+
+    def amp(c):
+        return _hb_amp(c, floquet)
+
+    both = jax.jit(lambda c: (amp(c), jax.jacfwd(amp)(c), jax.grad(amp)(c)))
+    value, fwd, rev = (float(x) for x in both(C0))
+    h = 1e-3
+    fd = (float(both(C0 + h)[0]) - float(both(C0 - h)[0])) / (2 * h)
+    assert 1e-3 < value < 1e-2  # a 3 mm orbit (lift-off free, nonlinear foam)
+    assert fwd < 0  # more damping, smaller response
+    assert fwd == pytest.approx(rev, rel=1e-10)
+    assert fwd == pytest.approx(fd, rel=1e-6)
