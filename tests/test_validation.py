@@ -73,3 +73,26 @@ def test_foam_block_mass_property(m):
     else:
         with pytest.raises(ValueError, match="FoamBlock.mass"):
             jaxseat.FoamBlock(m)
+
+
+def _slips():
+    block = jaxseat.FoamBlock(mass=2.5)
+    drive = jaxseat.Harmonic(3.0, 0.98)
+    s = jaxseat.SteadyStateSettings()
+    freqs = jnp.asarray([2.0, 3.0])
+    return [
+        # the method in the progress slot, the direction's neighbours by position
+        ("sweep", lambda: jaxseat.sweep(block, 0.98, freqs, s, "up", None, "shooting")),
+        # warm-up cycles and iteration counts (same-typed ints) by position
+        ("shooting", lambda: jaxseat.shooting(block, drive, None, s, None, 5, 20)),
+        ("steady_state", lambda: jaxseat.steady_state(block, drive, None, s, None, True)),
+        ("run", lambda: jaxseat.run({"model": "foam_block"}, None, False)),
+    ]
+
+
+@pytest.mark.parametrize("name, call", _slips(), ids=[n for n, _ in _slips()])
+def test_positional_slips_raise_type_error(name, call):
+    """Parameters where a positional slip is likely are keyword-only: the slip fails at once,
+    naming the function and the positional count, before anything is computed."""
+    with pytest.raises(TypeError, match=rf"{name}\(\) takes from \d to \d positional arguments"):
+        call()

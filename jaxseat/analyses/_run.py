@@ -33,7 +33,9 @@ def _attrs(spec: RunSpec, elapsed: float | None = None) -> dict:
     return a
 
 
-def run(config: str | Path | dict, out: str | Path | None = None, progress: bool | None = None) -> xr.Dataset:
+def run(
+    config: str | Path | dict, out: str | Path | None = None, *, progress: bool | None = None
+) -> xr.Dataset:
     """Run a configuration (TOML path or dict) and return a labeled ``xarray.Dataset``.
 
     Args:

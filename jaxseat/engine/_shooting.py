@@ -160,6 +160,7 @@ def shooting(
     y0: Float[Array, " n"] | None = None,
     settings: SteadyStateSettings | None = None,
     aux=None,
+    *,
     warmup_cycles: int = 5,
     max_iterations: int | None = None,
     tol: float = 1e-10,

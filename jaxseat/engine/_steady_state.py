@@ -264,6 +264,7 @@ def steady_state(
     y0: Float[Array, " n"] | None = None,
     settings: SteadyStateSettings | None = None,
     aux=None,
+    *,
     continuing=False,
 ) -> SteadyState:
     """Periodic steady state of ``model`` under ``drive`` starting from ``y0`` (default: equilibrium).

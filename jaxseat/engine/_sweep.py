@@ -83,6 +83,7 @@ def sweep(
     freqs: Float[Array, " F"],
     settings: SteadyStateSettings | None = None,
     direction: str = "independent",
+    *,
     progress: Progress | None = None,
     method: str = "transient",
     hb=None,
@@ -140,4 +141,6 @@ def sweep_grid(
 
 @eqx.filter_jit
 def _sweep_grid(models, accels, freqs, settings, direction, token, method, hb) -> SteadyState:
-    return jax.vmap(lambda m, a: sweep(m, a, freqs, settings, direction, token, method, hb))(models, accels)
+    return jax.vmap(
+        lambda m, a: sweep(m, a, freqs, settings, direction, progress=token, method=method, hb=hb)
+    )(models, accels)
