@@ -75,6 +75,7 @@ nav:
       - Foam block: model/foam_block.md
       - Seat occupant: model/seat.md
       - Head, seat back, body size: model/seat_extensions.md
+      - Reading seat results: model/seat_results.md
   - Configuration:
       - configuration.md
       - Reference: reference/config.md
