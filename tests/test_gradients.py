@@ -129,3 +129,21 @@ def test_harmonic_balance_grad_jacfwd_fd(floquet):
     assert fwd < 0  # more damping, smaller response
     assert fwd == pytest.approx(rev, rel=1e-10)
     assert fwd == pytest.approx(fd, rel=1e-6)
+
+
+@pytest.mark.slow  # ~40 s on one core (a sweep and harmonic-balance derivatives); paths: the tests above
+def test_readme_library_example_runs_as_written(capsys):
+    """Issue 15: the README's library example (with its jax.grad) runs as written and prints the
+    numbers its comments state."""
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    block = text.split("```python", 1)[1].split("```", 1)[0]
+    exec(compile(block, "README.md", "exec"), {})
+    lines = [ln for ln in capsys.readouterr().out.strip().splitlines() if ln.strip()]
+    nums = [[float(x) for x in re.findall(r"-?\d+\.\d+(?:e-?\d+)?", ln)] for ln in lines[-3:]]
+    assert nums[0][0] == pytest.approx(0.101, abs=5e-4)  # d eps0 / dm
+    assert nums[1][0] == pytest.approx(1.756, abs=5e-4)  # d f_n / dm
+    assert len(nums[2]) == 2 and nums[2][0] == pytest.approx(nums[2][1], rel=1e-10)  # grad = jacfwd
+    assert nums[2][0] == pytest.approx(-4.745e-05, rel=1e-3)

@@ -129,6 +129,11 @@ def test_equilibrium_has_one_h_point_and_says_what_each_distance_is(equilibrium)
     foot = ds["points"].sel(point="foot").values
     assert float(ds["foot_above_floor"]) == pytest.approx(foot[1] + 0.163, abs=1e-12)
     assert float(ds["foot_from_floor_corner"]) == pytest.approx(foot[0] - 0.899, abs=1e-12)
+    # the foam elements the posture figure draws: their lengths give back the stored strains
+    body = np.stack([ds["element_body_x"].values, ds["element_body_z"].values], -1)
+    base = np.stack([ds["element_base_x"].values, ds["element_base_z"].values], -1)
+    strains = np.concatenate([ds["strain_bottom"].values, ds["strain_back"].values])
+    np.testing.assert_allclose(0.05 - np.linalg.norm(body - base, axis=-1), 0.05 * strains, atol=1e-12)
     for old in ("hip_above_pan", "hip_in_front_of_back", "foot_height"):
         assert old not in ds
     assert list(ds["point_label"].values) == ["A", "B", "C", "D", "G1", "G2", "G3"]

@@ -96,3 +96,26 @@ def test_positional_slips_raise_type_error(name, call):
     naming the function and the positional count, before anything is computed."""
     with pytest.raises(TypeError, match=rf"{name}\(\) takes from \d to \d positional arguments"):
         call()
+
+
+def test_defaults_agree_with_the_documentation():
+    """Issue 15, item 9: the foam block's damping default is one number in the constructor, the
+    config schema and the docs, and the compression says it is a fraction."""
+    import inspect
+    from pathlib import Path
+
+    from jaxseat.setups._foam_block import FOAM_BLOCK_KEYS
+
+    root = Path(__file__).resolve().parents[1]
+    default = inspect.signature(jaxseat.FoamBlock).parameters["damping"].default
+    assert default == FOAM_BLOCK_KEYS["damping"].default == 10.0
+    assert "damping = 10.0" in (root / "docs" / "configuration.md").read_text()
+    assert (
+        "| `damping` | grid_float | N s/m | `10.0` |"
+        in (root / "docs" / "reference" / "config.md").read_text()
+    )
+    eq = jaxseat.run(
+        {"model": "foam_block", "foam_block": {"mass": 2.5}, "analysis": {"kind": "equilibrium"}}
+    )
+    assert eq["compression"].attrs["units"] == "1" and "fraction" in eq["compression"].attrs["long_name"]
+    assert 0 < float(eq["compression"]) < 1

@@ -17,6 +17,8 @@ from ._response import plot_response_panels
 from ._seat_geometry import plot_posture
 
 MAX_PANELS = 12
+_MARKERS = ("o", "s", "^", "x", "v", "D")
+_DASHES = ("-", "--", ":", "-.")
 # Dimensions a response panel draws itself; every other dimension makes panels.
 _OWN_DIMS = ("direction", "freq_hz", "harmonic", "point", "fold", "period_doubling", "output")
 
@@ -94,7 +96,17 @@ def _per_point(ds: xr.Dataset, path, title, names: list[str]) -> Path:
         for i in range(flat.sizes["_line"]):
             line = flat.isel(_line=i)
             lab = ", ".join(f"{d}={line[d].values}" for d in rest) if rest else None
-            ax.plot(ds[x_dim].values, line.values * scale, "o-", ms=4, label=lab)
+            # lines that coincide (e.g. a value that does not depend on one grid dimension) stay
+            # visible: each has its own marker and dash, hollow markers after the first
+            ax.plot(
+                ds[x_dim].values,
+                line.values * scale,
+                marker=_MARKERS[i % len(_MARKERS)],
+                ls=_DASHES[i % len(_DASHES)],
+                ms=5 + 2 * (i % 3),
+                mfc=None if i == 0 else "none",
+                label=lab,
+            )
         ax.set_xlabel(f"{x_dim} ({ds[x_dim].attrs.get('units', '')})".replace(" ()", ""))
         ax.set_ylabel(f"{name} ({unit})" if unit not in ("", "1") else name)
         ax.grid(alpha=0.3)

@@ -47,7 +47,10 @@ def seat_geometry(ds: xr.Dataset) -> dict:
             if isinstance(v, int | float):
                 geo[name] = float(v)
             elif v is not None and group == "foam_thickness":
-                geo[name] = None  # a grid of thicknesses: draw no foam surface
+                # a grid of thicknesses: the one seat drawn is a selected grid point, whose value
+                # is a scalar coordinate; else draw no foam surface
+                c = ds.coords.get(f"foam_thickness_{k}")
+                geo[name] = float(c) if c is not None and c.ndim == 0 else None
     return geo
 
 

@@ -30,6 +30,8 @@ from ._seat_results import (
     MODE_SCALE,
     MOTIONS,
     coordinate_coords,
+    element_coords,
+    element_end_points,
     mode_labels,
     mode_motions,
     mode_point_shapes,
@@ -117,6 +119,12 @@ def _equilibrium_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
         return unflatten(out, grid)
 
     q = stack(lambda r: r.q, (nq,))
+    ends = np.full((len(points), nb + nk, 4), np.nan)
+    for i, (p, r) in enumerate(zip(points, reports, strict=True)):
+        if r is not None:
+            ends[i] = element_end_points(seat_model(p, spec.extra, foam), r.q)
+    ends = unflatten(ends, grid)
+    ends_doc = "end point of each foam element, seat frame: "
     data = {
         "q": variable(
             (*g, "coordinate"),
@@ -179,6 +187,19 @@ def _equilibrium_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
         "points": variable(
             (*g, "point", "axis"), stack(lambda r: r.points, (npt, 2)), "m", "body points in the seat frame"
         ),
+        **{
+            f"element_{side}_{ax}": variable(
+                (*g, "element"), ends[..., k], "m", ends_doc + f"{ax} on the {where}"
+            )
+            for k, (side, ax, where) in enumerate(
+                [
+                    ("body", "x", "skin"),
+                    ("body", "z", "skin"),
+                    ("base", "x", "support line"),
+                    ("base", "z", "support line"),
+                ]
+            )
+        },
         "stable": variable(
             g,
             stack(lambda r: r.stable, (), bool),
@@ -198,6 +219,7 @@ def _equilibrium_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
         **segment_coords(model),
         "element_bottom": xr.Variable("element_bottom", np.arange(1, nb + 1)),
         "element_back": xr.Variable("element_back", np.arange(1, nk + 1)),
+        **element_coords(nb, nk),
         **point_coords(model),
         "axis": xr.Variable("axis", ["x", "z"]),
     }

@@ -166,3 +166,21 @@ def mode_labels(scores: np.ndarray) -> np.ndarray:
 
 def motion_coords() -> dict:
     return {"motion": xr.Variable("motion", list(MOTIONS), {"long_name": "candidate dominant motion"})}
+
+
+def element_end_points(model: SeatOccupant, q) -> np.ndarray:
+    """Skin-side and support-side end points of the foam elements at ``q``: (n_element, 4) as
+    (body x, body z, base x, base z) in m, bottom elements first (the posture figure draws them)."""
+    q = jnp.asarray(q)
+    body = model.body_points(q)
+    n_back = jnp.stack([jnp.sin(q[2]), -jnp.cos(q[2])])  # torso normal, forward
+    n_bottom = jnp.stack([-jnp.sin(q[3]), jnp.cos(q[3])])  # femur normal, up
+    nb = model.seat.n_bottom
+    normals = jnp.concatenate([jnp.tile(n_bottom, (nb, 1)), jnp.tile(n_back, (body.shape[0] - nb, 1))])
+    base = body - model.element_lengths(q)[:, None] * normals
+    return np.asarray(jnp.concatenate([body, base], axis=1))
+
+
+def element_coords(n_bottom: int, n_back: int) -> dict:
+    labels = [f"bottom{i}" for i in range(1, n_bottom + 1)] + [f"back{i}" for i in range(1, n_back + 1)]
+    return {"element": xr.Variable("element", labels)}
