@@ -13,8 +13,11 @@ import xarray as xr
 
 from ._common import _pyplot, _save
 from ._continuation import branch_axes
+from ._modes import plot_modes
 from ._response import plot_response_panels
+from ._ride import plot_ride
 from ._seat_geometry import plot_posture
+from ._transient import plot_transient
 
 MAX_PANELS = 12
 _MARKERS = ("o", "s", "^", "x", "v", "D")
@@ -101,7 +104,7 @@ def _per_point(ds: xr.Dataset, path, title, names: list[str]) -> Path:
             ax.plot(
                 ds[x_dim].values,
                 line.values * scale,
-                marker=_MARKERS[i % len(_MARKERS)],
+                marker=_MARKERS[i % len(_MARKERS)] if ds.sizes[x_dim] <= 60 else None,
                 ls=_DASHES[i % len(_DASHES)],
                 ms=5 + 2 * (i % 3),
                 mfc=None if i == 0 else "none",
@@ -113,33 +116,6 @@ def _per_point(ds: xr.Dataset, path, title, names: list[str]) -> Path:
         if rest and flat.sizes["_line"] <= 6:
             ax.legend(fontsize=7)
     fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
-    return _save(fig, path)
-
-
-def _modes(ds: xr.Dataset, path, title) -> Path:
-    plt = _pyplot()
-    fn = ds["natural_frequency"]
-    for d in [d for d in fn.dims if d not in ("variant", "mode")]:
-        fn = fn.isel({d: 0})
-    variants = [str(v) for v in fn["variant"].values] if "variant" in fn.dims else [""]
-    modes = fn["mode"].values
-    fig, ax = plt.subplots(figsize=(7, 4.2))
-    width = 0.8 / len(variants)
-    for k, v in enumerate(variants):
-        vals = fn.sel(variant=v).values if v else fn.values
-        x = np.arange(len(modes)) + (k - (len(variants) - 1) / 2) * width
-        bars = ax.bar(x, vals, width, label=v or None)
-        ax.bar_label(bars, fmt="%.2f", fontsize=7)
-    labels = ds["mode_label"].values if "mode_label" in ds else modes
-    ax.set_xticks(np.arange(len(modes)), [str(m) for m in labels])
-    ax.set_xlabel("mode")
-    ax.set_ylabel("natural frequency (Hz)")
-    ax.set_ylim(0, 1.15 * float(np.nanmax(fn.values)))
-    ax.grid(alpha=0.3, axis="y")
-    if variants != [""]:
-        ax.legend(fontsize=8)
-    ax.set_title(title, fontsize=10)
     fig.tight_layout()
     return _save(fig, path)
 
@@ -165,7 +141,9 @@ def plot_result(ds: xr.Dataset, path: str | Path, title: str | None = None) -> P
     Frequency response: amplitude of harmonics 1–3 per output and grid point (at most 12 panels),
     up/down sweeps styled apart; continuation: the branches with stability and folds; equilibrium:
     the posture when the result has body points, else each per-point value against the first grid
-    dimension; modes: natural frequencies per mode; natural frequency; cyclic test: the loops.
+    dimension; modes: natural frequencies per mode (and the seat's mode shapes); natural frequency;
+    cyclic test: the loops; ride: the signals, SEAT values and weighted r.m.s.; transient with body
+    points: point motions, angles, floor force and energies over time.
     """
     kind = ds.attrs.get("analysis", "")
     title = title or f"{ds.attrs.get('model', '')} {kind.replace('_', ' ')}".strip()
@@ -181,10 +159,14 @@ def plot_result(ds: xr.Dataset, path: str | Path, title: str | None = None) -> P
             title += f" (the first of {int(np.prod([ds.sizes[d] for d in grid]))} grid points: {where})"
         return plot_posture(one, path, title=title)
     if kind == "modes" and "natural_frequency" in ds:
-        return _modes(ds, path, title)
+        return plot_modes(ds, path, title)
     if kind == "natural_frequency" and "natural_frequency" in ds:
         return _per_point(ds, path, title, ["natural_frequency", "damping_ratio"])
     if kind == "cyclic_test":
         return _cyclic(ds, path, title)
+    if kind == "ride" and "time" in ds.dims:
+        return plot_ride(ds, path, title)
+    if kind == "transient" and "points" in ds and "time" in ds.dims:
+        return plot_transient(ds, path, title)
     names = [k for k, v in ds.data_vars.items() if v.dtype.kind == "f" and 1 <= v.ndim <= 2]
     return _per_point(ds, path, title, names)

@@ -251,7 +251,11 @@ def modes_table(modes_ds: xr.Dataset, path_md: str | Path, title: str | None = N
     for d in [d for d in fn.dims if d not in ("variant", "mode")]:
         fn, fi = fn.isel({d: 0}), fi.isel({d: 0})
     variants = [str(v) for v in fn["variant"].values]
-    head = ["mode"] + [f"{v}: {m}" for v in variants for m in ("linearized (Hz)", "impulse FFT (Hz)")]
+    labels = modes_ds["mode_label"] if "mode_label" in modes_ds else None
+    for d in [d for d in (labels.dims if labels is not None else ()) if d not in ("variant", "mode")]:
+        labels = labels.isel({d: 0})
+    cols = ("linearized (Hz)", "impulse FFT (Hz)") + (("dominant motion",) if labels is not None else ())
+    head = ["mode"] + [f"{v}: {m}" for v in variants for m in cols]
     rows = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
 
     def cell(x):
@@ -261,6 +265,8 @@ def modes_table(modes_ds: xr.Dataset, path_md: str | Path, title: str | None = N
         cells = [str(int(mode))]
         for v in variants:
             cells += [cell(fn.sel(variant=v, mode=mode)), cell(fi.sel(variant=v, mode=mode))]
+            if labels is not None:
+                cells.append(str(labels.sel(variant=v, mode=mode).values))
         rows.append("| " + " | ".join(cells) + " |")
     diff = float(np.nanmax(np.abs(fn.values - fi.values)))
     text = [
@@ -270,6 +276,8 @@ def modes_table(modes_ds: xr.Dataset, path_md: str | Path, title: str | None = N
         "  modulus a1 + a2 on the contacting elements.",
         "- linearized: eigenvalues of the reduced mass and stiffness on the constraint tangent space;",
         "  impulse FFT: spectral peaks of the undamped impulse response.",
+        "- dominant motion: the motion that moves a body point furthest in the mode shape (see the",
+        "  docs: model/seat_results).",
         "",
         *rows,
         "",

@@ -291,6 +291,12 @@ def _modes_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
             f"mode shapes in q (per coordinate: coordinate_units), {scale}",
         ),
         "q": variable((*g, "coordinate"), unflatten(q, grid), q_units(m0), "equilibrium (SI units)"),
+        "points": variable(
+            (*g, "point", "axis"),
+            unflatten(np.stack([r.points for r in reports]), grid),
+            "m",
+            "equilibrium body points in the seat frame",
+        ),
         "segment_angle": variable(
             (*g, "segment"), unflatten(segment_angles_deg(q), grid), "deg", "equilibrium body angles from +x"
         ),
