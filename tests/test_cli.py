@@ -218,3 +218,57 @@ def test_fit_problems_of_the_same_shapes_share_one_compiled_kernel():
     p2 = build_problem(load_config(cfg), other)[0]
     assert jax.tree.structure(p1) == jax.tree.structure(p2)
     assert hash(jax.tree.structure(p1)) == hash(jax.tree.structure(p2))
+
+
+def _figure_of(monkeypatch, module, ds):
+    figs = []
+    monkeypatch.setattr(module, "_save", lambda fig, path, dpi=130: figs.append(fig) or path)
+    plot_result(ds, "unused.png")
+    (fig,) = figs
+    return fig
+
+
+def test_ride_and_transient_figures_have_no_empty_panel(monkeypatch):
+    """plot_result on a ride and on a seat transient: every panel draws data, with units."""
+    from jaxseat.plots import _ride, _transient
+
+    t = np.linspace(0.0, 2.0, 401)
+    rng = np.random.default_rng(0)
+    ride = xr.Dataset(
+        {
+            "floor_accel_z": (("seed", "time"), rng.standard_normal((2, t.size)), {"units": "m/s^2"}),
+            "seat_accel_z": (("seed", "time"), rng.standard_normal((2, t.size)), {"units": "m/s^2"}),
+            "weighted_rms": (("seed", "signal"), [[0.5, 0.4], [0.6, 0.45]], {"units": "m/s^2"}),
+            "SEAT": (("seed",), [0.8, 0.75], {"units": "1"}),
+            "SEAT_linear": (("seed",), [0.78, 0.78], {"units": "1"}),
+        },
+        coords={"seed": [0, 1], "time": t, "signal": ["floor_accel_z", "seat_accel_z"]},
+        attrs={"analysis": "ride", "model": "foam_block"},
+    )
+    fig = _figure_of(monkeypatch, _ride, ride)
+    assert len(fig.get_axes()) == 3 and all(ax.lines for ax in fig.get_axes())
+    assert "m/s^2" in fig.get_axes()[0].get_ylabel()
+    wiggle = 1e-3 * np.sin(2 * np.pi * 5 * t)
+    points = np.zeros((t.size, 7, 2)) + wiggle[:, None, None]
+    seat = xr.Dataset(
+        {
+            "points": (("time", "point", "axis"), points, {"units": "m"}),
+            "segment_angle": (("time", "segment"), np.stack([wiggle] * 3, -1), {"units": "deg"}),
+            "floor_force": (("time",), 88 + wiggle, {"units": "N"}),
+            "kinetic_energy": (("time",), wiggle**2, {"units": "J"}),
+            "total_energy": (("time",), 0 * t, {"units": "J"}),
+        },
+        coords={
+            "time": t,
+            "point": ["neck", "hip", "knee", "foot", "torso_com", "femur_com", "shin_com"],
+            "point_label": ("point", ["A", "B", "C", "D", "G1", "G2", "G3"]),
+            "segment": ["torso", "femur", "shin"],
+            "axis": ["x", "z"],
+        },
+        attrs={"analysis": "transient", "model": "seat_occupant", "solver_ok": 1},
+    )
+    fig = _figure_of(monkeypatch, _transient, seat)
+    axes = fig.get_axes()
+    assert len(axes) == 4 and all(ax.lines for ax in axes)
+    assert "(mm)" in axes[0].get_ylabel() and "(deg)" in axes[1].get_ylabel()
+    assert {ln.get_label() for ln in axes[0].lines} >= {"hip z", "neck x", "knee z", "foot x"}

@@ -161,3 +161,50 @@ def test_modes_dataset_labels_the_default_seat():
         np.testing.assert_allclose(
             np.einsum("pan,n->pa", jac, v["mode_shape"].isel(mode=k).values), disp[k], atol=1e-12
         )
+
+
+def _capture(monkeypatch, module):
+    """Replace ``module._save`` so the test sees the figure instead of a file."""
+    figs = []
+
+    def keep(fig, path, dpi=130):
+        figs.append(fig)
+        return path
+
+    monkeypatch.setattr(module, "_save", keep)
+    return figs
+
+
+def _drawn(ax) -> bool:
+    return bool(ax.lines or ax.patches or ax.collections)
+
+
+def test_modes_figure_draws_every_mode_shape(monkeypatch):
+    """plot_result on a modes result: the frequency bars carry the labels, and one panel per mode
+    draws the shape over the equilibrium (no empty panel)."""
+    import xarray as xr
+
+    from jaxseat.plots import _modes, plot_result
+
+    q = np.asarray(PAPER.q_guess)
+    shapes = np.random.default_rng(1).standard_normal((PAPER.n_q, 4))
+    disp, qs = mode_point_shapes(PAPER, q, shapes)
+    labels = mode_labels(mode_motions(PAPER, disp, qs))
+    ds = xr.Dataset(
+        {
+            "natural_frequency": (("variant", "mode"), [[1.0, 2.0, 3.0, 4.0], [1.5, 2.5, 3.5, 4.5]]),
+            "mode_label": (("variant", "mode"), [labels, labels]),
+            "mode_displacement": (("variant", "mode", "point", "axis"), np.stack([disp, disp])),
+            "points": (("point", "axis"), np.asarray(PAPER.points(jnp.asarray(q)))),
+        },
+        coords={"variant": ["elastic", "viscoelastic"], "mode": [1, 2, 3, 4], **point_coords(PAPER)},
+        attrs={"analysis": "modes", "model": "seat_occupant"},
+    )
+    figs = _capture(monkeypatch, _modes)
+    plot_result(ds, "unused.png")
+    (fig,) = figs
+    axes = fig.get_axes()
+    assert len(axes) == 1 + 4 and all(_drawn(ax) for ax in axes)
+    bar_text = " ".join(t.get_text() for t in axes[0].texts)
+    assert all(lab in bar_text for lab in labels)
+    assert "knee" in " ".join(t.get_text() for t in axes[1].texts)  # points named on the panels
