@@ -272,3 +272,38 @@ def test_ride_and_transient_figures_have_no_empty_panel(monkeypatch):
     assert len(axes) == 4 and all(ax.lines for ax in axes)
     assert "(mm)" in axes[0].get_ylabel() and "(deg)" in axes[1].get_ylabel()
     assert {ln.get_label() for ln in axes[0].lines} >= {"hip z", "neck x", "knee z", "foot x"}
+
+
+def test_summary_of_seat_equilibria_and_modes_reads_as_text():
+    """A seat equilibrium grid with a failed point says why and what to change; a coordinate
+    vector prints entry by entry with its units; modes print with their dominant motion."""
+    eq = xr.Dataset(
+        {
+            "q": (("coordinate",), [0.115, 0.121, 1.93, 0.136, -0.557], {"units": "m, m, rad, rad, rad"}),
+            "converged": (("t",), [True, False, True]),
+            "stable": (("t",), [True, False, False]),
+            "plausible": (("t",), [True, False, True]),
+        },
+        coords={
+            "t": [0.04, 0.05, 0.06],
+            "coordinate": ["xi", "zeta", "theta1", "theta2", "theta3"],
+            "coordinate_units": ("coordinate", ["m", "m", "rad", "rad", "rad"]),
+        },
+        attrs={"model": "seat_occupant", "analysis": "equilibrium"},
+    )
+    text = format_summary(summarize(eq))
+    assert "converged: 2/3" in text
+    assert "1 equilibrium not found: no stable, plausible equilibrium" in text and "narrow" in text
+    assert "1 not stable: the equilibrium is a saddle" in text
+    assert "xi 0.115 m, zeta 0.121 m, theta1 1.93 rad" in text
+    modes = xr.Dataset(
+        {
+            "natural_frequency": (("variant", "mode"), [[1.72, 3.79], [2.69, 6.07]], {"units": "Hz"}),
+            "mode_label": (("variant", "mode"), [["pitch", "knee/leg"], ["pitch", "knee/leg"]]),
+        },
+        coords={"variant": ["elastic", "viscoelastic"], "mode": [1, 2]},
+        attrs={"model": "seat_occupant", "analysis": "modes"},
+    )
+    s = summarize(modes)
+    assert s["modes"]["viscoelastic"][1] == {"mode": 2, "freq_hz": 6.07, "motion": "knee/leg"}
+    assert "modes (viscoelastic): 1 2.69 Hz pitch; 2 6.07 Hz knee/leg" in format_summary(s)
