@@ -65,6 +65,9 @@ def _bad_note(ax, n_bad: int, log: bool) -> None:
     if not n_bad:
         return
     ax.plot([], [], "o", ms=9, mfc="none", mec="red", label="failed / not converged")
+    if not log:  # headroom above the data, so the note hides no point
+        lo, hi = ax.get_ylim()
+        ax.set_ylim(lo, hi + 0.14 * (hi - lo))
     ax.text(
         0.02,
         0.03 if log else 0.97,  # log axes: the headroom is at the bottom (small harmonics)

@@ -48,13 +48,32 @@ def _outputs(ds: xr.Dataset) -> list:
     return list(ds["output"].values) if "output" in ds.dims else [None]
 
 
+def _displacement_vars(ds: xr.Dataset) -> list[str]:
+    """Per-harmonic displacement amplitudes (m) of a result without one ``amplitude`` variable
+    (the seat: hip_x, hip_z, neck_x, neck_z)."""
+    return [
+        k
+        for k, v in ds.data_vars.items()
+        if {"freq_hz", "harmonic"} <= set(v.dims) and v.attrs.get("units") == "m"
+    ]
+
+
 def _response(ds: xr.Dataset, path, title) -> Path:
     harmonics = [int(h) for h in ds["harmonic"].values[:3]]
+    flags = [v for v in ("status", "converged") if v in ds]
+    if "amplitude" in ds:
+        subs = [
+            (str(out) if out is not None else "", ds if out is None else ds.sel(output=out))
+            for out in _outputs(ds)
+        ]
+    else:
+        subs = [(v, ds[[v, *flags]].rename({v: "amplitude"})) for v in _displacement_vars(ds)]
+    if not subs:
+        raise ValueError("plot_result: the frequency response has no displacement amplitude (m) to plot")
     panels = []
-    for out in _outputs(ds):
-        sub = ds if out is None else ds.sel(output=out)
+    for out, sub in subs:
         for label, sel in _grid_points(sub, _OWN_DIMS):
-            name = ", ".join(x for x in (str(out) if out is not None else "", label) if x)
+            name = ", ".join(x for x in (out, label) if x)
             panels.append((name or "response", sub.isel(sel), None))
     panels = panels[:MAX_PANELS]
     return plot_response_panels(panels, path, title, harmonics=harmonics, fn_label=None)
