@@ -307,3 +307,44 @@ def test_summary_of_seat_equilibria_and_modes_reads_as_text():
     s = summarize(modes)
     assert s["modes"]["viscoelastic"][1] == {"mode": 2, "freq_hz": 6.07, "motion": "knee/leg"}
     assert "modes (viscoelastic): 1 2.69 Hz pitch; 2 6.07 Hz knee/leg" in format_summary(s)
+
+
+@pytest.mark.parametrize("harmonics", [(1,), (1, 2), (1, 2, 3)])
+def test_fit_diagnostics_figure_has_no_empty_panel(monkeypatch, harmonics):
+    """Issue 15, item 8: every axes of the fit diagnostics PNG draws something (data panels, loss
+    history, Fisher eigenvalues), whatever the number of data panels."""
+    from types import SimpleNamespace
+
+    from jaxseat.plots import _fit, plot_fit
+
+    f = np.tile([2.0, 3.0, 4.0], len(harmonics))
+    h = np.repeat(harmonics, 3)
+    data = {
+        "output": np.array(["displacement"] * f.size),
+        "harmonic": h,
+        "freq_hz": f,
+        "accel_g": np.full(f.size, 0.1),
+        "direction": np.array(["independent"] * f.size),
+        "amplitude": 1e-3 / h,
+    }
+    result = SimpleNamespace(
+        data=data,
+        fitted={"amplitude": data["amplitude"] * 1.01},
+        initial={"amplitude": data["amplitude"] * 2.0},
+        optimum=SimpleNamespace(
+            history_starts=np.geomspace(1.0, 1e-4, 12)[:, None] * [1.0, 2.0],
+            loss_starts=np.array([1e-4, 2e-4]),
+            iterations=np.array([5, 7]),
+            eigenvalues=np.array([3.0, 300.0]),
+        ),
+        params={"foam_block.damping": 15.0},
+        stderr={"foam_block.damping": 0.04},
+        identifiable={"foam_block.damping": True},
+    )
+    figs = []
+    monkeypatch.setattr(_fit, "_save", lambda fig, path, dpi=110: figs.append(fig) or path)
+    plot_fit(result, "unused.png")
+    visible = [ax for ax in figs[0].get_axes() if ax.get_visible()]
+    assert len(visible) == len(harmonics) + 2
+    assert all(ax.lines or ax.patches for ax in visible)
+    assert len(figs[0].get_axes()) - len(visible) <= 1  # at most one hidden cell, never a row
