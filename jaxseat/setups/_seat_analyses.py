@@ -37,6 +37,7 @@ from ._seat_results import (
     mode_point_shapes,
     motion_coords,
     point_coords,
+    posture_variables,
     q_units,
     segment_angles_deg,
     segment_coords,
@@ -123,8 +124,6 @@ def _equilibrium_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
     for i, (p, r) in enumerate(zip(points, reports, strict=True)):
         if r is not None:
             ends[i] = element_end_points(seat_model(p, spec.extra, foam), r.q)
-    ends = unflatten(ends, grid)
-    ends_doc = "end point of each foam element, seat frame: "
     data = {
         "q": variable(
             (*g, "coordinate"),
@@ -133,15 +132,7 @@ def _equilibrium_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
             "static equilibrium coordinates in SI units (per coordinate: coordinate_units): the "
             "H-point (xi, zeta) in the seat frame and the body angles from +x",
         ),
-        "segment_angle": variable(
-            (*g, "segment"), segment_angles_deg(q), "deg", "body angles from +x (seat frame), q[2:] in deg"
-        ),
-        "h_point_x": variable(
-            g, q[..., 0], "m", "H-point (hip joint B) forward of the seat corner O, seat frame (= q xi)"
-        ),
-        "h_point_z": variable(
-            g, q[..., 1], "m", "H-point height: hip joint B above the seat corner O, seat frame (= q zeta)"
-        ),
+        **posture_variables(g, q, stack, unflatten(ends, grid)),
         "strain_bottom": variable(
             (*g, "element_bottom"), stack(lambda r: r.strains[:nb], (nb,)), "1", "seat-bottom foam strains"
         ),
@@ -159,47 +150,9 @@ def _equilibrium_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
             g, stack(lambda r: r.lam, ()), "N", "lambda (force = lambda*grad phi)"
         ),
         "residual": variable(g, stack(lambda r: r.residual, ()), "N", "norm of the equilibrium equations"),
-        "hip_distance_to_pan": variable(
-            g,
-            stack(lambda r: r.hip_above_pan, ()),
-            "m",
-            "perpendicular distance of the hip joint B from the seat-pan line (tilted; not h_point_z)",
-        ),
-        "hip_distance_to_back": variable(
-            g,
-            stack(lambda r: r.hip_in_front_of_back, ()),
-            "m",
-            "perpendicular distance of the hip joint B in front of the seat-back line",
-        ),
-        "foot_above_floor": variable(
-            g,
-            stack(lambda r: r.foot_floor[1], ()),
-            "m",
-            "y_f: foot point D above the floor level (floor_depth below O); the foot rests on the "
-            "toe board rising forward of the floor corner, so y_f > 0",
-        ),
-        "foot_from_floor_corner": variable(
-            g,
-            stack(lambda r: r.foot_floor[0], ()),
-            "m",
-            "x_f: foot point D forward of the floor/toe-board corner (negative: behind it)",
-        ),
         "points": variable(
             (*g, "point", "axis"), stack(lambda r: r.points, (npt, 2)), "m", "body points in the seat frame"
         ),
-        **{
-            f"element_{side}_{ax}": variable(
-                (*g, "element"), ends[..., k], "m", ends_doc + f"{ax} on the {where}"
-            )
-            for k, (side, ax, where) in enumerate(
-                [
-                    ("body", "x", "skin"),
-                    ("body", "z", "skin"),
-                    ("base", "x", "support line"),
-                    ("base", "z", "support line"),
-                ]
-            )
-        },
         "stable": variable(
             g,
             stack(lambda r: r.stable, (), bool),
@@ -226,12 +179,11 @@ def _equilibrium_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
     return xr.Dataset(data, coords=coords)
 
 
-def _modes_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
-    grid, points = _point_dicts(spec, include_accel=False)
-    reports = equilibria(spec, foam, points, grid, strict=True)
-    models = [seat_model(p, spec.extra, foam, q_guess=r.q) for p, r in zip(points, reports, strict=True)]
+def _mode_arrays(models: list[SeatOccupant], reports: list[EquilibriumReport]):
+    """Per grid point and variant: frequencies and impulse frequencies (Hz), q shapes, point
+    displacements and motion scores of the modes (see :mod:`._seat_results`)."""
     m0 = models[0]
-    n, nq, npt, nm = len(points), m0.n_q, len(m0.point_names), m0.n_q - 1
+    n, nq, npt, nm = len(models), m0.n_q, len(m0.point_names), m0.n_q - 1
     freqs, impulse = np.full((n, 2, nm), np.nan), np.full((n, 2, nm), np.nan)
     shapes = np.full((n, 2, nq, nm), np.nan)
     disp = np.full((n, 2, nm, npt, 2), np.nan)
@@ -244,6 +196,16 @@ def _modes_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
             scores[i, j] = mode_motions(model, disp[i, j], shapes[i, j])
             fi = impulse_frequencies(model, r.equilibrium, v)
             impulse[i, j, : min(len(fi), nm)] = fi[:nm]
+    return freqs, impulse, shapes, disp, scores
+
+
+def _modes_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
+    grid, points = _point_dicts(spec, include_accel=False)
+    reports = equilibria(spec, foam, points, grid, strict=True)
+    models = [seat_model(p, spec.extra, foam, q_guess=r.q) for p, r in zip(points, reports, strict=True)]
+    m0 = models[0]
+    nm = m0.n_q - 1
+    freqs, impulse, shapes, disp, scores = _mode_arrays(models, reports)
     g = tuple(grid)
     q = np.stack([r.q for r in reports])
     scale = f"scaled so the point that moves most moves {MODE_SCALE:g} m; largest point component positive"

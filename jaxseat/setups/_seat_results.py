@@ -19,6 +19,7 @@ import jax.numpy as jnp
 import numpy as np
 import xarray as xr
 
+from ..io._results import variable
 from ..models.seat._model import SeatOccupant
 
 # Letters of the paper's figures (and of SeatOccupant.point_names) -> the names results use.
@@ -184,3 +185,58 @@ def element_end_points(model: SeatOccupant, q) -> np.ndarray:
 def element_coords(n_bottom: int, n_back: int) -> dict:
     labels = [f"bottom{i}" for i in range(1, n_bottom + 1)] + [f"back{i}" for i in range(1, n_back + 1)]
     return {"element": xr.Variable("element", labels)}
+
+
+def posture_variables(g: tuple[str, ...], q: np.ndarray, stack, ends: np.ndarray) -> dict:
+    """The equilibrium's readable posture variables (see the docs: model/seat_results): body
+    angles in degrees, the H-point, the hip's distances to the support lines, the foot on the
+    floor pan and the foam elements' end points. ``stack(fn, shape)`` gathers a report field over
+    the grid ``g``; ``q`` (grid…, n_q) and ``ends`` (grid…, n_element, 4) are gathered already."""
+    ends_doc = "end point of each foam element, seat frame: "
+    out = {
+        "segment_angle": variable(
+            (*g, "segment"), segment_angles_deg(q), "deg", "body angles from +x (seat frame), q[2:] in deg"
+        ),
+        "h_point_x": variable(
+            g, q[..., 0], "m", "H-point (hip joint B) forward of the seat corner O, seat frame (= q xi)"
+        ),
+        "h_point_z": variable(
+            g, q[..., 1], "m", "H-point height: hip joint B above the seat corner O, seat frame (= q zeta)"
+        ),
+        "hip_distance_to_pan": variable(
+            g,
+            stack(lambda r: r.hip_above_pan, ()),
+            "m",
+            "perpendicular distance of the hip joint B from the seat-pan line (tilted; not h_point_z)",
+        ),
+        "hip_distance_to_back": variable(
+            g,
+            stack(lambda r: r.hip_in_front_of_back, ()),
+            "m",
+            "perpendicular distance of the hip joint B in front of the seat-back line",
+        ),
+        "foot_above_floor": variable(
+            g,
+            stack(lambda r: r.foot_floor[1], ()),
+            "m",
+            "y_f: foot point D above the floor level (floor_depth below O); the foot rests on the "
+            "toe board rising forward of the floor corner, so y_f > 0",
+        ),
+        "foot_from_floor_corner": variable(
+            g,
+            stack(lambda r: r.foot_floor[0], ()),
+            "m",
+            "x_f: foot point D forward of the floor/toe-board corner (negative: behind it)",
+        ),
+    }
+    sides = [
+        ("body", "x", "skin"),
+        ("body", "z", "skin"),
+        ("base", "x", "support line"),
+        ("base", "z", "support line"),
+    ]
+    for k, (side, ax, where) in enumerate(sides):
+        out[f"element_{side}_{ax}"] = variable(
+            (*g, "element"), ends[..., k], "m", ends_doc + f"{ax} on the {where}"
+        )
+    return out
