@@ -32,7 +32,17 @@ ADVICE = {
     "point alone to see which",
 }
 # Variables whose min..max says nothing (shapes, scores): left out of the text summary.
-_NOT_SUMMARIZED = ("mode_displacement", "mode_rotation", "mode_motion", "mode_shape")
+_NOT_SUMMARIZED = (
+    "mode_displacement",
+    "mode_rotation",
+    "mode_motion",
+    "mode_shape",
+    "points",
+    "element_body_x",
+    "element_body_z",
+    "element_base_x",
+    "element_base_z",
+)
 
 
 def _scalar(x) -> float | int | bool | str:
