@@ -218,3 +218,133 @@ def test_fit_problems_of_the_same_shapes_share_one_compiled_kernel():
     p2 = build_problem(load_config(cfg), other)[0]
     assert jax.tree.structure(p1) == jax.tree.structure(p2)
     assert hash(jax.tree.structure(p1)) == hash(jax.tree.structure(p2))
+
+
+def _figure_of(monkeypatch, module, ds):
+    figs = []
+    monkeypatch.setattr(module, "_save", lambda fig, path, dpi=130: figs.append(fig) or path)
+    plot_result(ds, "unused.png")
+    (fig,) = figs
+    return fig
+
+
+def test_ride_and_transient_figures_have_no_empty_panel(monkeypatch):
+    """plot_result on a ride and on a seat transient: every panel draws data, with units."""
+    from jaxseat.plots import _ride, _transient
+
+    t = np.linspace(0.0, 2.0, 401)
+    rng = np.random.default_rng(0)
+    ride = xr.Dataset(
+        {
+            "floor_accel_z": (("seed", "time"), rng.standard_normal((2, t.size)), {"units": "m/s^2"}),
+            "seat_accel_z": (("seed", "time"), rng.standard_normal((2, t.size)), {"units": "m/s^2"}),
+            "weighted_rms": (("seed", "signal"), [[0.5, 0.4], [0.6, 0.45]], {"units": "m/s^2"}),
+            "SEAT": (("seed",), [0.8, 0.75], {"units": "1"}),
+            "SEAT_linear": (("seed",), [0.78, 0.78], {"units": "1"}),
+        },
+        coords={"seed": [0, 1], "time": t, "signal": ["floor_accel_z", "seat_accel_z"]},
+        attrs={"analysis": "ride", "model": "foam_block"},
+    )
+    fig = _figure_of(monkeypatch, _ride, ride)
+    assert len(fig.get_axes()) == 3 and all(ax.lines for ax in fig.get_axes())
+    assert "m/s^2" in fig.get_axes()[0].get_ylabel()
+    wiggle = 1e-3 * np.sin(2 * np.pi * 5 * t)
+    points = np.zeros((t.size, 7, 2)) + wiggle[:, None, None]
+    seat = xr.Dataset(
+        {
+            "points": (("time", "point", "axis"), points, {"units": "m"}),
+            "segment_angle": (("time", "segment"), np.stack([wiggle] * 3, -1), {"units": "deg"}),
+            "floor_force": (("time",), 88 + wiggle, {"units": "N"}),
+            "kinetic_energy": (("time",), wiggle**2, {"units": "J"}),
+            "total_energy": (("time",), 0 * t, {"units": "J"}),
+        },
+        coords={
+            "time": t,
+            "point": ["neck", "hip", "knee", "foot", "torso_com", "femur_com", "shin_com"],
+            "point_label": ("point", ["A", "B", "C", "D", "G1", "G2", "G3"]),
+            "segment": ["torso", "femur", "shin"],
+            "axis": ["x", "z"],
+        },
+        attrs={"analysis": "transient", "model": "seat_occupant", "solver_ok": 1},
+    )
+    fig = _figure_of(monkeypatch, _transient, seat)
+    axes = fig.get_axes()
+    assert len(axes) == 4 and all(ax.lines for ax in axes)
+    assert "(mm)" in axes[0].get_ylabel() and "(deg)" in axes[1].get_ylabel()
+    assert {ln.get_label() for ln in axes[0].lines} >= {"hip z", "neck x", "knee z", "foot x"}
+
+
+def test_summary_of_seat_equilibria_and_modes_reads_as_text():
+    """A seat equilibrium grid with a failed point says why and what to change; a coordinate
+    vector prints entry by entry with its units; modes print with their dominant motion."""
+    eq = xr.Dataset(
+        {
+            "q": (("coordinate",), [0.115, 0.121, 1.93, 0.136, -0.557], {"units": "m, m, rad, rad, rad"}),
+            "converged": (("t",), [True, False, True]),
+            "stable": (("t",), [True, False, False]),
+            "plausible": (("t",), [True, False, True]),
+        },
+        coords={
+            "t": [0.04, 0.05, 0.06],
+            "coordinate": ["xi", "zeta", "theta1", "theta2", "theta3"],
+            "coordinate_units": ("coordinate", ["m", "m", "rad", "rad", "rad"]),
+        },
+        attrs={"model": "seat_occupant", "analysis": "equilibrium"},
+    )
+    text = format_summary(summarize(eq))
+    assert "converged: 2/3" in text
+    assert "1 equilibrium not found: no stable, plausible equilibrium" in text and "narrow" in text
+    assert "1 not stable: the equilibrium is a saddle" in text
+    assert "xi 0.115 m, zeta 0.121 m, theta1 1.93 rad" in text
+    modes = xr.Dataset(
+        {
+            "natural_frequency": (("variant", "mode"), [[1.72, 3.79], [2.69, 6.07]], {"units": "Hz"}),
+            "mode_label": (("variant", "mode"), [["pitch", "knee/leg"], ["pitch", "knee/leg"]]),
+        },
+        coords={"variant": ["elastic", "viscoelastic"], "mode": [1, 2]},
+        attrs={"model": "seat_occupant", "analysis": "modes"},
+    )
+    s = summarize(modes)
+    assert s["modes"]["viscoelastic"][1] == {"mode": 2, "freq_hz": 6.07, "motion": "knee/leg"}
+    assert "modes (viscoelastic): 1 2.69 Hz pitch; 2 6.07 Hz knee/leg" in format_summary(s)
+
+
+@pytest.mark.parametrize("harmonics", [(1,), (1, 2), (1, 2, 3)])
+def test_fit_diagnostics_figure_has_no_empty_panel(monkeypatch, harmonics):
+    """Issue 15, item 8: every axes of the fit diagnostics PNG draws something (data panels, loss
+    history, Fisher eigenvalues), whatever the number of data panels."""
+    from types import SimpleNamespace
+
+    from jaxseat.plots import _fit, plot_fit
+
+    f = np.tile([2.0, 3.0, 4.0], len(harmonics))
+    h = np.repeat(harmonics, 3)
+    data = {
+        "output": np.array(["displacement"] * f.size),
+        "harmonic": h,
+        "freq_hz": f,
+        "accel_g": np.full(f.size, 0.1),
+        "direction": np.array(["independent"] * f.size),
+        "amplitude": 1e-3 / h,
+    }
+    result = SimpleNamespace(
+        data=data,
+        fitted={"amplitude": data["amplitude"] * 1.01},
+        initial={"amplitude": data["amplitude"] * 2.0},
+        optimum=SimpleNamespace(
+            history_starts=np.geomspace(1.0, 1e-4, 12)[:, None] * [1.0, 2.0],
+            loss_starts=np.array([1e-4, 2e-4]),
+            iterations=np.array([5, 7]),
+            eigenvalues=np.array([3.0, 300.0]),
+        ),
+        params={"foam_block.damping": 15.0},
+        stderr={"foam_block.damping": 0.04},
+        identifiable={"foam_block.damping": True},
+    )
+    figs = []
+    monkeypatch.setattr(_fit, "_save", lambda fig, path, dpi=110: figs.append(fig) or path)
+    plot_fit(result, "unused.png")
+    visible = [ax for ax in figs[0].get_axes() if ax.get_visible()]
+    assert len(visible) == len(harmonics) + 2
+    assert all(ax.lines or ax.patches for ax in visible)
+    assert len(figs[0].get_axes()) - len(visible) <= 1  # at most one hidden cell, never a row

@@ -73,3 +73,49 @@ def test_foam_block_mass_property(m):
     else:
         with pytest.raises(ValueError, match="FoamBlock.mass"):
             jaxseat.FoamBlock(m)
+
+
+def _slips():
+    block = jaxseat.FoamBlock(mass=2.5)
+    drive = jaxseat.Harmonic(3.0, 0.98)
+    s = jaxseat.SteadyStateSettings()
+    freqs = jnp.asarray([2.0, 3.0])
+    return [
+        # the method in the progress slot, the direction's neighbours by position
+        ("sweep", lambda: jaxseat.sweep(block, 0.98, freqs, s, "up", None, "shooting")),
+        # warm-up cycles and iteration counts (same-typed ints) by position
+        ("shooting", lambda: jaxseat.shooting(block, drive, None, s, None, 5, 20)),
+        ("steady_state", lambda: jaxseat.steady_state(block, drive, None, s, None, True)),
+        ("run", lambda: jaxseat.run({"model": "foam_block"}, None, False)),
+    ]
+
+
+@pytest.mark.parametrize("name, call", _slips(), ids=[n for n, _ in _slips()])
+def test_positional_slips_raise_type_error(name, call):
+    """Parameters where a positional slip is likely are keyword-only: the slip fails at once,
+    naming the function and the positional count, before anything is computed."""
+    with pytest.raises(TypeError, match=rf"{name}\(\) takes from \d to \d positional arguments"):
+        call()
+
+
+def test_defaults_agree_with_the_documentation():
+    """Issue 15, item 9: the foam block's damping default is one number in the constructor, the
+    config schema and the docs, and the compression says it is a fraction."""
+    import inspect
+    from pathlib import Path
+
+    from jaxseat.setups._foam_block import FOAM_BLOCK_KEYS
+
+    root = Path(__file__).resolve().parents[1]
+    default = inspect.signature(jaxseat.FoamBlock).parameters["damping"].default
+    assert default == FOAM_BLOCK_KEYS["damping"].default == 10.0
+    assert "damping = 10.0" in (root / "docs" / "configuration.md").read_text()
+    assert (
+        "| `damping` | grid_float | N s/m | `10.0` |"
+        in (root / "docs" / "reference" / "config.md").read_text()
+    )
+    eq = jaxseat.run(
+        {"model": "foam_block", "foam_block": {"mass": 2.5}, "analysis": {"kind": "equilibrium"}}
+    )
+    assert eq["compression"].attrs["units"] == "1" and "fraction" in eq["compression"].attrs["long_name"]
+    assert 0 < float(eq["compression"]) < 1

@@ -13,10 +13,15 @@ import xarray as xr
 
 from ._common import _pyplot, _save
 from ._continuation import branch_axes
+from ._modes import plot_modes
 from ._response import plot_response_panels
+from ._ride import plot_ride
 from ._seat_geometry import plot_posture
+from ._transient import plot_transient
 
 MAX_PANELS = 12
+_MARKERS = ("o", "s", "^", "x", "v", "D")
+_DASHES = ("-", "--", ":", "-.")
 # Dimensions a response panel draws itself; every other dimension makes panels.
 _OWN_DIMS = ("direction", "freq_hz", "harmonic", "point", "fold", "period_doubling", "output")
 
@@ -43,13 +48,32 @@ def _outputs(ds: xr.Dataset) -> list:
     return list(ds["output"].values) if "output" in ds.dims else [None]
 
 
+def _displacement_vars(ds: xr.Dataset) -> list[str]:
+    """Per-harmonic displacement amplitudes (m) of a result without one ``amplitude`` variable
+    (the seat: hip_x, hip_z, neck_x, neck_z)."""
+    return [
+        k
+        for k, v in ds.data_vars.items()
+        if {"freq_hz", "harmonic"} <= set(v.dims) and v.attrs.get("units") == "m"
+    ]
+
+
 def _response(ds: xr.Dataset, path, title) -> Path:
     harmonics = [int(h) for h in ds["harmonic"].values[:3]]
+    flags = [v for v in ("status", "converged") if v in ds]
+    if "amplitude" in ds:
+        subs = [
+            (str(out) if out is not None else "", ds if out is None else ds.sel(output=out))
+            for out in _outputs(ds)
+        ]
+    else:
+        subs = [(v, ds[[v, *flags]].rename({v: "amplitude"})) for v in _displacement_vars(ds)]
+    if not subs:
+        raise ValueError("plot_result: the frequency response has no displacement amplitude (m) to plot")
     panels = []
-    for out in _outputs(ds):
-        sub = ds if out is None else ds.sel(output=out)
+    for out, sub in subs:
         for label, sel in _grid_points(sub, _OWN_DIMS):
-            name = ", ".join(x for x in (str(out) if out is not None else "", label) if x)
+            name = ", ".join(x for x in (out, label) if x)
             panels.append((name or "response", sub.isel(sel), None))
     panels = panels[:MAX_PANELS]
     return plot_response_panels(panels, path, title, harmonics=harmonics, fn_label=None)
@@ -94,40 +118,23 @@ def _per_point(ds: xr.Dataset, path, title, names: list[str]) -> Path:
         for i in range(flat.sizes["_line"]):
             line = flat.isel(_line=i)
             lab = ", ".join(f"{d}={line[d].values}" for d in rest) if rest else None
-            ax.plot(ds[x_dim].values, line.values * scale, "o-", ms=4, label=lab)
+            # lines that coincide (e.g. a value that does not depend on one grid dimension) stay
+            # visible: each has its own marker and dash, hollow markers after the first
+            ax.plot(
+                ds[x_dim].values,
+                line.values * scale,
+                marker=_MARKERS[i % len(_MARKERS)] if ds.sizes[x_dim] <= 60 else None,
+                ls=_DASHES[i % len(_DASHES)],
+                ms=5 + 2 * (i % 3),
+                mfc=None if i == 0 else "none",
+                label=lab,
+            )
         ax.set_xlabel(f"{x_dim} ({ds[x_dim].attrs.get('units', '')})".replace(" ()", ""))
         ax.set_ylabel(f"{name} ({unit})" if unit not in ("", "1") else name)
         ax.grid(alpha=0.3)
         if rest and flat.sizes["_line"] <= 6:
             ax.legend(fontsize=7)
     fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
-    return _save(fig, path)
-
-
-def _modes(ds: xr.Dataset, path, title) -> Path:
-    plt = _pyplot()
-    fn = ds["natural_frequency"]
-    for d in [d for d in fn.dims if d not in ("variant", "mode")]:
-        fn = fn.isel({d: 0})
-    variants = [str(v) for v in fn["variant"].values] if "variant" in fn.dims else [""]
-    modes = fn["mode"].values
-    fig, ax = plt.subplots(figsize=(7, 4.2))
-    width = 0.8 / len(variants)
-    for k, v in enumerate(variants):
-        vals = fn.sel(variant=v).values if v else fn.values
-        x = np.arange(len(modes)) + (k - (len(variants) - 1) / 2) * width
-        bars = ax.bar(x, vals, width, label=v or None)
-        ax.bar_label(bars, fmt="%.2f", fontsize=7)
-    labels = ds["mode_label"].values if "mode_label" in ds else modes
-    ax.set_xticks(np.arange(len(modes)), [str(m) for m in labels])
-    ax.set_xlabel("mode")
-    ax.set_ylabel("natural frequency (Hz)")
-    ax.set_ylim(0, 1.15 * float(np.nanmax(fn.values)))
-    ax.grid(alpha=0.3, axis="y")
-    if variants != [""]:
-        ax.legend(fontsize=8)
-    ax.set_title(title, fontsize=10)
     fig.tight_layout()
     return _save(fig, path)
 
@@ -153,7 +160,9 @@ def plot_result(ds: xr.Dataset, path: str | Path, title: str | None = None) -> P
     Frequency response: amplitude of harmonics 1–3 per output and grid point (at most 12 panels),
     up/down sweeps styled apart; continuation: the branches with stability and folds; equilibrium:
     the posture when the result has body points, else each per-point value against the first grid
-    dimension; modes: natural frequencies per mode; natural frequency; cyclic test: the loops.
+    dimension; modes: natural frequencies per mode (and the seat's mode shapes); natural frequency;
+    cyclic test: the loops; ride: the signals, SEAT values and weighted r.m.s.; transient with body
+    points: point motions, angles, floor force and energies over time.
     """
     kind = ds.attrs.get("analysis", "")
     title = title or f"{ds.attrs.get('model', '')} {kind.replace('_', ' ')}".strip()
@@ -169,10 +178,14 @@ def plot_result(ds: xr.Dataset, path: str | Path, title: str | None = None) -> P
             title += f" (the first of {int(np.prod([ds.sizes[d] for d in grid]))} grid points: {where})"
         return plot_posture(one, path, title=title)
     if kind == "modes" and "natural_frequency" in ds:
-        return _modes(ds, path, title)
+        return plot_modes(ds, path, title)
     if kind == "natural_frequency" and "natural_frequency" in ds:
         return _per_point(ds, path, title, ["natural_frequency", "damping_ratio"])
     if kind == "cyclic_test":
         return _cyclic(ds, path, title)
+    if kind == "ride" and "time" in ds.dims:
+        return plot_ride(ds, path, title)
+    if kind == "transient" and "points" in ds and "time" in ds.dims:
+        return plot_transient(ds, path, title)
     names = [k for k, v in ds.data_vars.items() if v.dtype.kind == "f" and 1 <= v.ndim <= 2]
     return _per_point(ds, path, title, names)

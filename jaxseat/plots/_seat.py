@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from ._common import MM, _pyplot, _save, bad_points
+from ._common import MM, STICK_NAMES, _pyplot, _save, bad_points, points_by_letter
 from ._response import plot_response_axes
 from ._seat_geometry import STICK_POINTS, _draw_seat, _finish_geometry_axes, _window, seat_geometry
 
@@ -88,8 +88,9 @@ def _deflection_panel(ax, d: xr.Dataset, x_eq, geo: dict, lims, phases_deg, disp
     """One Fig. 11 panel at the frequency of ``d`` (one grid point): the displaced stick figures,
     the moving seat, the point paths and the equilibrium; returns whether the point is bad."""
     x_lim, z_lim = lims
-    amp = d["point_motion"].sel(point=list(STICK_POINTS)).values  # (4, 2)
-    ph = d["point_motion_phase"].sel(point=list(STICK_POINTS)).values
+    amp_by, ph_by = points_by_letter(d["point_motion"]), points_by_letter(d["point_motion_phase"])
+    amp = np.array([amp_by[p] for p in STICK_POINTS])  # (4, 2)
+    ph = np.array([ph_by[p] for p in STICK_POINTS])
     X = amp * np.exp(1j * ph)
     zb = complex(float(d["base_amplitude"]) * 1j)  # z = (a/w^2) cos(wt + pi/2)
     s = _nice_scale(display_motion / np.nanmax(amp)) if np.isfinite(amp).any() else 1.0
@@ -119,8 +120,12 @@ def _deflection_panel(ax, d: xr.Dataset, x_eq, geo: dict, lims, phases_deg, disp
         label="equilibrium",
     )
     for p, xy in zip(STICK_POINTS, x_eq, strict=True):
-        ax.annotate(p, xy, textcoords="offset points", xytext=(-12, 6), fontsize=9, weight="bold")
-    amps_mm = ", ".join(f"{p} {np.hypot(*a) * MM:.2f}" for p, a in zip(STICK_POINTS, amp, strict=True))
+        ax.annotate(
+            STICK_NAMES[p], xy, textcoords="offset points", xytext=(-12, 6), fontsize=8, weight="bold"
+        )
+    amps_mm = ", ".join(
+        f"{STICK_NAMES[p]} {np.hypot(*a) * MM:.2f}" for p, a in zip(STICK_POINTS, amp, strict=True)
+    )
     ax.text(
         0.98,
         0.98,
@@ -159,7 +164,8 @@ def plot_fig11(
         ds = ds.isel(direction=0)
     geo = seat_geometry(fr_ds)
     eqp = ds["equilibrium_points"]
-    x_eq = np.array([eqp.sel(all_point=p).values for p in STICK_POINTS])
+    eq_by = points_by_letter(eqp, "all_point")
+    x_eq = np.array([eq_by[p] for p in STICK_POINTS])
     lims = _window(eqp.values)
     n = len(freqs)
     ncols = n if n <= 3 else 2
@@ -245,7 +251,11 @@ def modes_table(modes_ds: xr.Dataset, path_md: str | Path, title: str | None = N
     for d in [d for d in fn.dims if d not in ("variant", "mode")]:
         fn, fi = fn.isel({d: 0}), fi.isel({d: 0})
     variants = [str(v) for v in fn["variant"].values]
-    head = ["mode"] + [f"{v}: {m}" for v in variants for m in ("linearized (Hz)", "impulse FFT (Hz)")]
+    labels = modes_ds["mode_label"] if "mode_label" in modes_ds else None
+    for d in [d for d in (labels.dims if labels is not None else ()) if d not in ("variant", "mode")]:
+        labels = labels.isel({d: 0})
+    cols = ("linearized (Hz)", "impulse FFT (Hz)") + (("dominant motion",) if labels is not None else ())
+    head = ["mode"] + [f"{v}: {m}" for v in variants for m in cols]
     rows = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
 
     def cell(x):
@@ -255,6 +265,8 @@ def modes_table(modes_ds: xr.Dataset, path_md: str | Path, title: str | None = N
         cells = [str(int(mode))]
         for v in variants:
             cells += [cell(fn.sel(variant=v, mode=mode)), cell(fi.sel(variant=v, mode=mode))]
+            if labels is not None:
+                cells.append(str(labels.sel(variant=v, mode=mode).values))
         rows.append("| " + " | ".join(cells) + " |")
     diff = float(np.nanmax(np.abs(fn.values - fi.values)))
     text = [
@@ -264,6 +276,8 @@ def modes_table(modes_ds: xr.Dataset, path_md: str | Path, title: str | None = N
         "  modulus a1 + a2 on the contacting elements.",
         "- linearized: eigenvalues of the reduced mass and stiffness on the constraint tangent space;",
         "  impulse FFT: spectral peaks of the undamped impulse response.",
+        "- dominant motion: the motion that moves a body point furthest in the mode shape (see the",
+        "  docs: model/seat_results).",
         "",
         *rows,
         "",

@@ -38,8 +38,9 @@ from ._seat_config import (
     seat_model,
 )
 from ._seat_extensions import derived_attrs
+from ._seat_results import coordinate_coords, point_coords, q_units
 
-POINT_LABELS = ("A", "B", "C", "D")  # neck, hip, knee, foot
+POINT_LABELS = ("A", "B", "C", "D")  # neck, hip, knee, foot (see _seat_results.POINT_NAMES)
 # outputs stored as <name>, <name>_phase (head_x with a head)
 RELATIVE_OUTPUTS = ("hip_x", "hip_z", "neck_x", "head_x")
 
@@ -63,6 +64,8 @@ def _relative(coeffs, z1, d3, idx: dict, specs) -> dict:
         if absolute:
             c[..., 0] += z1
         a, ph = _amp_phase(c)
+        if unit == "deg":  # angles in degrees, as in the rest of the results
+            a = np.rad2deg(a)
         data[name] = variable(dh, a, unit, f"peak amplitude of harmonic h: {desc}")
         data[f"{name}_phase"] = variable(
             dh, ph, "rad", f"phase of harmonic h, x ~ A cos(h w t + phase): {desc}"
@@ -95,10 +98,10 @@ def _harmonic_variables(coeffs, z1, d3, idx: dict) -> dict:
                 "head centre-of-mass fore-aft displacement (absolute = relative)",
             ),
             ("head_z", "head_z", True, "m", "head centre-of-mass absolute vertical motion"),
-            ("head_angle", "theta_head", False, "rad", "head angle theta_head about its equilibrium"),
+            ("head_angle", "theta_head", False, "deg", "head angle theta_head about its equilibrium"),
         ]
     if "theta_back" in idx:
-        specs.append(("back_angle", "theta_back", False, "rad", "seat-back angle about its equilibrium"))
+        specs.append(("back_angle", "theta_back", False, "deg", "seat-back angle about its equilibrium"))
     return _relative(coeffs, z1, d3, idx, specs)
 
 
@@ -164,11 +167,15 @@ def _ratio_variables(coeffs, z1, zdd1, d3, idx: dict) -> dict:
         (*d3, "point", "axis"),
         a,
         "m",
-        "harmonic-1 amplitude of A, B, C, D (absolute z; x relative = absolute)",
+        "harmonic-1 amplitude of the neck, hip, knee and foot (absolute z; x relative = absolute)",
     )
-    data["point_motion_phase"] = variable((*d3, "point", "axis"), ph, "rad", "harmonic-1 phase of A, B, C, D")
+    data["point_motion_phase"] = variable(
+        (*d3, "point", "axis"), ph, "rad", "harmonic-1 phase of the neck, hip, knee and foot"
+    )
     a, ph = _amp_phase(coeffs[..., [idx["theta1"], idx["theta2"], idx["theta3"]], 1])
-    data["angle"] = variable((*d3, "segment"), a, "rad", "harmonic-1 amplitude of the segment angles")
+    data["angle"] = variable(
+        (*d3, "segment"), np.rad2deg(a), "deg", "harmonic-1 amplitude of the body angles"
+    )
     data["angle_phase"] = variable((*d3, "segment"), ph, "rad", "harmonic-1 phase of the segment angles")
     return data
 
@@ -269,7 +276,7 @@ class SeatSetup(FoamModelSetup):
                 "a converged, stable, plausible static equilibrium (else the response is NaN)",
             ),
             "q_equilibrium": variable(
-                (*mg, "coordinate"), unflatten(q_eq, mgrid), ", ".join(models.coordinate_units), "equilibrium"
+                (*mg, "coordinate"), unflatten(q_eq, mgrid), q_units(models), "equilibrium (SI units)"
             ),
             "equilibrium_points": variable(
                 (*mg, "all_point", "axis"),
@@ -279,11 +286,11 @@ class SeatSetup(FoamModelSetup):
             ),
         }
         coords = {
-            "point": xr.Variable("point", list(POINT_LABELS), {"long_name": "A neck, B hip, C knee, D foot"}),
-            "all_point": xr.Variable("all_point", list(models.point_names)),
+            **point_coords(models, "point", POINT_LABELS),
+            **point_coords(models, "all_point"),
             "axis": xr.Variable("axis", ["x", "z"]),
-            "segment": xr.Variable("segment", list(SEGMENTS)),
-            "coordinate": xr.Variable("coordinate", list(models.coordinates)),
+            "segment": xr.Variable("segment", list(SEGMENTS), {"long_name": "rigid body"}),
+            **coordinate_coords(models),
         }
         return head, tail, coords
 

@@ -26,8 +26,23 @@ from ..models.seat._statics import (
 )
 from ._base import point_values
 from ._seat_config import point_dicts, seat_model
+from ._seat_results import (
+    MODE_SCALE,
+    MOTIONS,
+    coordinate_coords,
+    element_coords,
+    element_end_points,
+    mode_labels,
+    mode_motions,
+    mode_point_shapes,
+    motion_coords,
+    point_coords,
+    posture_variables,
+    q_units,
+    segment_angles_deg,
+    segment_coords,
+)
 
-ALL_POINTS = ("A", "B", "C", "D", "G1", "G2", "G3")
 VARIANTS = ("elastic", "viscoelastic")
 
 TRANSIENT_KEYS = {
@@ -92,8 +107,9 @@ def _models_at_equilibrium(spec, foam, points, reports) -> SeatOccupant:
 def _equilibrium_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
     grid, points = _point_dicts(spec, include_accel=False)
     reports = equilibria(spec, foam, points, grid, strict=len(points) == 1)
-    layout = seat_model(points[0], spec.extra, foam)  # coordinates and points (head, back pivot)
+    model = seat_model(points[0], spec.extra, foam)  # names and sizes (coordinates, points)
     nb, nk = spec.extra["elements"]["bottom"], spec.extra["elements"]["back"]
+    nq, npt = model.n_q, len(model.point_names)
     g = tuple(grid)
 
     def stack(fn, shape, dtype=float):
@@ -103,13 +119,20 @@ def _equilibrium_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
                 out[i] = fn(r)
         return unflatten(out, grid)
 
+    q = stack(lambda r: r.q, (nq,))
+    ends = np.full((len(points), nb + nk, 4), np.nan)
+    for i, (p, r) in enumerate(zip(points, reports, strict=True)):
+        if r is not None:
+            ends[i] = element_end_points(seat_model(p, spec.extra, foam), r.q)
     data = {
         "q": variable(
             (*g, "coordinate"),
-            stack(lambda r: r.q, (layout.n_q,)),
-            ", ".join(layout.coordinate_units),
-            "static equilibrium: hip (xi, zeta) in the seat frame and segment angles from +x",
+            q,
+            q_units(model),
+            "static equilibrium coordinates in SI units (per coordinate: coordinate_units): the "
+            "H-point (xi, zeta) in the seat frame and the body angles from +x",
         ),
+        **posture_variables(g, q, stack, unflatten(ends, grid)),
         "strain_bottom": variable(
             (*g, "element_bottom"), stack(lambda r: r.strains[:nb], (nb,)), "1", "seat-bottom foam strains"
         ),
@@ -127,18 +150,8 @@ def _equilibrium_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
             g, stack(lambda r: r.lam, ()), "N", "lambda (force = lambda*grad phi)"
         ),
         "residual": variable(g, stack(lambda r: r.residual, ()), "N", "norm of the equilibrium equations"),
-        "hip_above_pan": variable(
-            g, stack(lambda r: r.hip_above_pan, ()), "m", "H-point height above the pan"
-        ),
-        "hip_in_front_of_back": variable(
-            g, stack(lambda r: r.hip_in_front_of_back, ()), "m", "H-point distance in front of the back"
-        ),
-        "foot_height": variable(g, stack(lambda r: r.foot_floor[1], ()), "m", "y_f: foot above the floor"),
         "points": variable(
-            (*g, "point", "axis"),
-            stack(lambda r: r.points, (len(layout.point_names), 2)),
-            "m",
-            "body points in the seat frame",
+            (*g, "point", "axis"), stack(lambda r: r.points, (npt, 2)), "m", "body points in the seat frame"
         ),
         "stable": variable(
             g,
@@ -155,37 +168,55 @@ def _equilibrium_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
     }
     coords = {
         **coords_for(grid, spec.units),
-        "coordinate": xr.Variable(
-            "coordinate", list(layout.coordinates), {"units": ", ".join(layout.coordinate_units)}
-        ),
+        **coordinate_coords(model),
+        **segment_coords(model),
         "element_bottom": xr.Variable("element_bottom", np.arange(1, nb + 1)),
         "element_back": xr.Variable("element_back", np.arange(1, nk + 1)),
-        "point": xr.Variable("point", list(layout.point_names)),
+        **element_coords(nb, nk),
+        **point_coords(model),
         "axis": xr.Variable("axis", ["x", "z"]),
     }
     return xr.Dataset(data, coords=coords)
 
 
+def _mode_arrays(models: list[SeatOccupant], reports: list[EquilibriumReport], good: list[bool]):
+    """Per grid point and variant: frequencies and impulse frequencies (Hz), q shapes, point
+    displacements and motion scores of the modes (see :mod:`._seat_results`); NaN where
+    ``good`` is false (no plausible equilibrium)."""
+    m0 = models[0]
+    n, nq, npt, nm = len(models), m0.n_q, len(m0.point_names), m0.n_q - 1
+    freqs, impulse = np.full((n, 2, nm), np.nan), np.full((n, 2, nm), np.nan)
+    shapes = np.full((n, 2, nq, nm), np.nan)
+    disp = np.full((n, 2, nm, npt, 2), np.nan)
+    scores = np.full((n, 2, nm, len(MOTIONS)), np.nan)
+    for i, (model, r) in enumerate(zip(models, reports, strict=True)):
+        if not good[i]:
+            continue
+        for j, v in enumerate(VARIANTS):
+            f, sh = linear_modes(model, r.equilibrium, v)
+            freqs[i, j] = np.asarray(f)
+            disp[i, j], shapes[i, j] = mode_point_shapes(model, r.q, sh)
+            scores[i, j] = mode_motions(model, disp[i, j], shapes[i, j])
+            fi = impulse_frequencies(model, r.equilibrium, v)
+            impulse[i, j, : min(len(fi), nm)] = fi[:nm]
+    return freqs, impulse, shapes, disp, scores
+
+
 def _modes_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
     grid, points = _point_dicts(spec, include_accel=False)
     reports = equilibria(spec, foam, points, grid, strict=len(points) == 1)  # a grid flags points
-    n = len(points)
-    layout = seat_model(points[0], spec.extra, foam)
     good = [r is not None and r.residual < 1e-9 and r.stable and r.plausible for r in reports]
-    nq, nm = layout.n_q, layout.n_q - 1  # modes on the constraint tangent space
-    freqs = np.full((n, 2, nm), np.nan)
-    shapes = np.full((n, 2, nq, nm), np.nan)
-    impulse = np.full((n, 2, nm), np.nan)
-    for i, (p, r) in enumerate(zip(points, reports, strict=True)):
-        if not good[i]:  # no plausible equilibrium: NaN modes, equilibrium_ok false
-            continue
-        model = seat_model(p, spec.extra, foam, q_guess=r.q)
-        for j, v in enumerate(VARIANTS):
-            f, sh = linear_modes(model, r.equilibrium, v)
-            freqs[i, j], shapes[i, j] = np.asarray(f), np.asarray(sh)
-            fi = impulse_frequencies(model, r.equilibrium, v)
-            impulse[i, j, : min(len(fi), nm)] = fi[:nm]
+    models = [
+        seat_model(p, spec.extra, foam, q_guess=r.q if ok else None)
+        for p, r, ok in zip(points, reports, good, strict=True)
+    ]
+    m0 = models[0]
+    nm = m0.n_q - 1
+    freqs, impulse, shapes, disp, scores = _mode_arrays(models, reports, good)
     g = tuple(grid)
+    nan_q, nan_pts = np.full(m0.n_q, np.nan), np.full((len(m0.point_names), 2), np.nan)
+    q = np.stack([r.q if ok else nan_q for r, ok in zip(reports, good, strict=True)])
+    scale = f"scaled so the point that moves most moves {MODE_SCALE:g} m; largest point component positive"
     data = {
         "natural_frequency": variable(
             (*g, "variant", "mode"),
@@ -199,30 +230,61 @@ def _modes_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
             "Hz",
             "natural frequency from the impulse response of the undamped system (FFT peaks)",
         ),
+        "mode_label": variable(
+            (*g, "variant", "mode"),
+            unflatten(mode_labels(scores), grid),
+            "",
+            "dominant motion of the mode (largest of mode_motion; see the docs: model/seat_results)",
+        ),
+        "mode_displacement": variable(
+            (*g, "variant", "mode", "point", "axis"),
+            unflatten(disp, grid),
+            "m",
+            f"mode shape as body-point displacements (seat frame), {scale}",
+        ),
+        "mode_rotation": variable(
+            (*g, "variant", "mode", "segment"),
+            unflatten(np.rad2deg(np.moveaxis(shapes[:, :, 2:], 2, 3)), grid),
+            "deg",
+            f"body rotations of the mode shape, {scale}",
+        ),
+        "mode_motion": variable(
+            (*g, "variant", "mode", "motion"),
+            unflatten(scores, grid),
+            "m",
+            "displacement each candidate motion gives a body point in the mode (the label is the largest)",
+        ),
         "mode_shape": variable(
             (*g, "variant", "coordinate", "mode"),
             unflatten(shapes, grid),
-            ", ".join(layout.coordinate_units),
-            "mass-normalized mode shapes in q (largest component positive)",
+            q_units(m0),
+            f"mode shapes in q (per coordinate: coordinate_units), {scale}",
         ),
-        "q": variable(
-            (*g, "coordinate"),
+        "q": variable((*g, "coordinate"), unflatten(q, grid), q_units(m0), "equilibrium (SI units)"),
+        "points": variable(
+            (*g, "point", "axis"),
             unflatten(
-                np.stack([r.q if ok else np.full(nq, np.nan) for r, ok in zip(reports, good, strict=True)]),
-                grid,
+                np.stack([r.points if ok else nan_pts for r, ok in zip(reports, good, strict=True)]), grid
             ),
-            ", ".join(layout.coordinate_units),
-            "equilibrium",
+            "m",
+            "equilibrium body points in the seat frame",
         ),
         "equilibrium_ok": variable(
             g, unflatten(np.asarray(good), grid), "1", "a converged, stable, plausible equilibrium (else NaN)"
+        ),
+        "segment_angle": variable(
+            (*g, "segment"), unflatten(segment_angles_deg(q), grid), "deg", "equilibrium body angles from +x"
         ),
     }
     coords = {
         **coords_for(grid, spec.units),
         "variant": xr.Variable("variant", list(VARIANTS)),
         "mode": xr.Variable("mode", np.arange(1, nm + 1)),
-        "coordinate": xr.Variable("coordinate", list(layout.coordinates)),
+        **coordinate_coords(m0),
+        **segment_coords(m0),
+        **point_coords(m0),
+        "axis": xr.Variable("axis", ["x", "z"]),
+        **motion_coords(),
     }
     ds = xr.Dataset(data, coords=coords)
     ds["variant"].attrs["long_name"] = (
@@ -293,8 +355,9 @@ def _transient_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
     nb = spec.extra["elements"]["bottom"]
     t = ("time",)
     data = {
-        "q": variable(
-            (*t, "coordinate"), arr["q"], ", ".join(model.coordinate_units), "generalized coordinates"
+        "q": variable((*t, "coordinate"), arr["q"], q_units(model), "generalized coordinates (SI units)"),
+        "segment_angle": variable(
+            (*t, "segment"), segment_angles_deg(arr["q"]), "deg", "body angles from +x (seat frame)"
         ),
         "points": variable((*t, "point", "axis"), arr["points"], "m", "body points in the seat frame"),
         "constraint_residual": variable(
@@ -315,8 +378,9 @@ def _transient_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
     }
     coords = {
         "time": xr.Variable("time", np.asarray(ts), {"units": "s"}),
-        "coordinate": xr.Variable("coordinate", list(model.coordinates)),
-        "point": xr.Variable("point", list(model.point_names)),
+        **coordinate_coords(model),
+        **segment_coords(model),
+        **point_coords(model),
         "axis": xr.Variable("axis", ["x", "z"]),
         "element_bottom": xr.Variable("element_bottom", np.arange(1, nb + 1)),
         "element_back": xr.Variable("element_back", np.arange(1, spec.extra["elements"]["back"] + 1)),
