@@ -131,7 +131,7 @@ def test_harmonic_balance_grad_jacfwd_fd(floquet):
     assert fwd == pytest.approx(fd, rel=1e-6)
 
 
-@pytest.mark.slow  # ~40 s on one core (a sweep and harmonic-balance derivatives); paths: the tests above
+@pytest.mark.slow  # 40-75 s (a sweep and harmonic-balance derivatives); paths: the tests above
 def test_readme_library_example_runs_as_written(capsys):
     """Issue 15: the README's library example (with its jax.grad) runs as written and prints the
     numbers its comments state."""
