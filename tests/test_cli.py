@@ -348,3 +348,26 @@ def test_fit_diagnostics_figure_has_no_empty_panel(monkeypatch, harmonics):
     assert len(visible) == len(harmonics) + 2
     assert all(ax.lines or ax.patches for ax in visible)
     assert len(figs[0].get_axes()) - len(visible) <= 1  # at most one hidden cell, never a row
+
+
+def test_summary_lists_response_ratios_with_their_peaks():
+    """Ratios that come with a phase (the seat's transmissibility, apparent mass) get peaks like
+    the amplitudes; per-point shapes (point_motion) do not clutter the summary."""
+    f = np.array([2.0, 3.0, 4.0, 5.0, 6.0])
+    bump = np.array([1.0, 3.0, 1.5, 4.0, 1.0])
+    ds = xr.Dataset(
+        {
+            "hip_z": (("freq_hz", "harmonic"), bump[:, None] * 1e-4, {"units": "m"}),
+            "sth_vertical": (("freq_hz",), bump, {"units": "1"}),
+            "sth_vertical_phase": (("freq_hz",), 0 * f, {"units": "rad"}),
+            "point_motion": (("freq_hz", "point"), np.ones((5, 2)), {"units": "m"}),
+            "point_motion_phase": (("freq_hz", "point"), np.zeros((5, 2)), {"units": "rad"}),
+        },
+        coords={"freq_hz": f, "harmonic": [1], "point": ["neck", "hip"]},
+        attrs={"model": "seat_occupant", "analysis": "frequency_response"},
+    )
+    s = summarize(ds)
+    assert set(s["peaks"]) == {"hip_z", "sth_vertical"}
+    (row,) = s["peaks"]["sth_vertical"]["levels"]
+    assert sorted(p["freq_hz"] for p in row["peaks"]) == [3.0, 5.0]
+    assert "sth_vertical peaks [Hz: 1]" in format_summary(s)

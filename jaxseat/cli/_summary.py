@@ -107,17 +107,26 @@ def _levels(da: xr.DataArray):
 
 
 def _amplitude_vars(ds: xr.Dataset) -> list[str]:
-    return [
+    """Per-harmonic amplitudes, then response ratios without harmonics that come with a phase
+    (the seat's transmissibilities and apparent mass)."""
+    per_harmonic = [
         k
         for k, v in ds.data_vars.items()
         if "freq_hz" in v.dims and "harmonic" in v.dims and v.attrs.get("units") not in ("rad", "deg")
     ]
+    grid = set(ds[per_harmonic[0]].dims) - {"harmonic"} if per_harmonic else {"freq_hz"}
+    ratios = [  # one value per grid point and frequency (not per body point or segment)
+        k
+        for k, v in ds.data_vars.items()
+        if "freq_hz" in v.dims and set(v.dims) <= grid and f"{k}_phase" in ds and v.dtype.kind == "f"
+    ]
+    return per_harmonic + ratios
 
 
 def _frequency_response(ds: xr.Dataset) -> dict:
     peaks = {}
     for var in _amplitude_vars(ds):
-        da = ds[var].sel(harmonic=1)
+        da = ds[var].sel(harmonic=1) if "harmonic" in ds[var].dims else ds[var]
         unit = ds[var].attrs.get("units", "")
         rows = []
         for where, curve in _levels(da):
@@ -125,7 +134,7 @@ def _frequency_response(ds: xr.Dataset) -> dict:
             rows.append(
                 {**where, "peaks": [{"freq_hz": p["freq_hz"], "value": _scalar(p["value"])} for p in pk]}
             )
-        peaks[var] = {"units": unit, "harmonic": 1, "levels": rows}
+        peaks[var] = {"units": unit, "harmonic": 1 if "harmonic" in ds[var].dims else None, "levels": rows}
     return {"peaks": peaks}
 
 
@@ -233,7 +242,8 @@ def format_summary(s: dict) -> str:
     """The text form of :func:`summarize`."""
     lines = [f"{s['model']} {s['analysis']}: " + ", ".join(f"{k}={v}" for k, v in s["sizes"].items())]
     for var, p in s.get("peaks", {}).items():
-        lines.append(f"  {var} (harmonic 1) peaks [Hz: {p['units']}]:")
+        which = " (harmonic 1)" if p["harmonic"] == 1 else ""
+        lines.append(f"  {var}{which} peaks [Hz: {p['units']}]:")
         for row in p["levels"]:
             where = " ".join(f"{k}={_fmt_value(v)}" for k, v in row.items() if k != "peaks") or "-"
             pk = ", ".join(f"{q['freq_hz']:g} Hz: {q['value']:.4g}" for q in row["peaks"]) or "none"
