@@ -87,6 +87,7 @@ nav:
       - Ride analysis: ride.md
   - Identification: identification.md
   - Reproducing the paper: reproducing.md
+  - Posture and occupant study: posture_study.md
   - Performance: performance.md
   - Command line: cli.md
   - Extending jaxseat: extending.md

@@ -13,4 +13,5 @@ from ._fits import reproduce_fits as reproduce_fits
 from ._fits import sdof_experiment as sdof_experiment
 from ._foam_block import reproduce_foam_block as reproduce_foam_block
 from ._paper import reproduce as reproduce
+from ._posture import posture_study as posture_study
 from ._seat import reproduce_seat as reproduce_seat

@@ -23,6 +23,7 @@ from ..analyses import run
 from ..plots import plot_sdof_fit
 from . import _sdof_fit as _sdof_fit
 from ._calibration_report import calibrate_seat_report
+from ._posture import posture_study
 
 
 def _log(progress: bool, msg: str):
@@ -63,6 +64,7 @@ def reproduce_fits(outdir: Path, progress: bool = True) -> dict:
         "nonlinear_after": cal["nonlinear"]["after"],
         "wall_time_s": time.perf_counter() - t0,
     }
+    summary["posture_study"] = posture_study(outdir / "posture", progress=progress)
     (outdir / "summary.json").write_text(json.dumps(summary, indent=1, default=_plain))
     return summary
 
