@@ -102,10 +102,15 @@ def _support_claim(ds: xr.Dataset) -> dict:
             "apparent_mass_peak_kg": [_r(x) for x in d["apparent_mass_peak"].values],
             "f1_hz": [_r(x) for x in d["natural_frequency"].values[:, 0]],
         }
-        pairs = (("frequency", "sth_peak_hz"), ("sth", "sth_peak"), ("apparent_mass", "apparent_mass_peak"))
+        pairs = (
+            ("sth_peak_frequency", "sth_peak_hz"),
+            ("sth", "sth_peak"),
+            ("apparent_mass", "apparent_mass_peak"),
+        )
         rises = {k: bool(np.all(np.diff(d[v].values) > 0)) for k, v in pairs}
+        rises["first_mode"] = bool(np.all(np.diff(d["natural_frequency"].values[:, 0]) > 0))
         rows["rises"] = rises
-        verdicts.append(all(rises.values()))
+        verdicts.append(rises["sth_peak_frequency"] and rises["sth"] and rises["apparent_mass"])
         per_angle[f"{b:g}"] = rows
     return {
         "claim": "a backrest raises the resonance frequency, the seat-to-head transmissibility and the "
