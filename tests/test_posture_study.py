@@ -31,7 +31,7 @@ TINY = PostureGrid(
 DEG = np.pi / 180.0
 Q_PAPER = (0.1153, 0.1210, 110.41 * DEG, 7.80 * DEG, -31.90 * DEG)  # settled, 4 decimals
 # The study's own tests settle a tiny grid and compare it with seat_equilibrium, modes and files:
-# about a minute of compiling on 2 cores, so they run with the slow tests; the default tests
+# about 1.5 min of compiling on 2 shared cores, so they run with the slow tests; the default tests
 # check the response, the peak finder and the grid's bad input.
 slow_study = pytest.mark.slow
 
@@ -149,7 +149,7 @@ def test_study_writes_table_json_and_figures(tmp_path, tiny, monkeypatch):
         assert (tmp_path / name).stat().st_size > 10_000
 
 
-@pytest.mark.slow  # ~15 s: the state-space linearization compiles the full vector field; the
+@pytest.mark.slow  # ~1 min on 2 shared cores: the state-space linearization compiles the vector field; the
 # default test_response_limits_closed_form checks the response's limits
 def test_response_matches_the_state_space_transmissibility(paper_point):
     """The closed-form response (complex Prony modulus on the tangent space) against the engine's
