@@ -233,11 +233,13 @@ def test_modes_with_head_and_back():
         linear_modes(SeatOccupant(model.occupant, model.seat, q_guess=rep.q), rep.equilibrium)[0]
     )
     np.testing.assert_allclose(f, f_api, rtol=1e-8)
-    # the impulse method (FFT peaks of a free response) agrees with the linearization
+    # the impulse method (FFT peaks of a free response, in ascending order; a weakly excited mode
+    # shows no peak) finds only frequencies of the linearization
     imp = ds["impulse_frequency"].sel(variant="elastic").values
-    ok = np.isfinite(imp)
-    assert ok.sum() >= 4
-    np.testing.assert_allclose(imp[ok], f[ok], rtol=0.03)
+    imp = imp[np.isfinite(imp)]
+    assert len(imp) >= 4
+    nearest = np.min(np.abs(imp[:, None] / f[None, :] - 1.0), axis=1)
+    assert nearest.max() < 0.03, (imp, f)
 
 
 def _sth_linear(model, rep, freqs, accel):
@@ -285,11 +287,14 @@ def test_frequency_response_by_every_method_with_head_and_back():
 @pytest.mark.slow  # ~2 min on a loaded core: settling, FRF of two seats with 5 and 6 coordinates
 def test_stiff_back_pivot_gives_the_rigid_results():
     rigid = {**EQ, "seat": UPRIGHT}
-    stiff = {**EQ, "seat": {**UPRIGHT, "back_pivot": {"stiffness": 1e7, "mass": 0.0, "inertia": 1e-3}}}
+    # 1e6 N m/rad: the back turns by 5e-5 rad under the occupant (1.5 deg at the default 2000), its
+    # own mode near 160 Hz; the rigid seat's values come back to O(1/k)
+    stiff = {**EQ, "seat": {**UPRIGHT, "back_pivot": {"stiffness": 1e6}}}
     q_r = jaxseat.run(rigid, progress=False)["q"].values
     q_s = jaxseat.run(stiff, progress=False)["q"].values
-    np.testing.assert_allclose(q_s[:5], q_r, atol=2e-5)
-    assert abs(q_s[5] - 100 * DEG) < 1e-4
+    turn = q_s[5] - 100 * DEG  # the back's rotation under the occupant, ~ moment / k
+    assert 0 < turn < 1e-4
+    np.testing.assert_allclose(q_s[:5], q_r, atol=1.5 * turn)  # the occupant follows the back
     fr = {"analysis": {"kind": "modes"}}
     f_r = jaxseat.run({**rigid, **fr}, progress=False)["natural_frequency"].values
     f_s = jaxseat.run({**stiff, **fr}, progress=False)["natural_frequency"].values
@@ -333,7 +338,7 @@ def test_ride_with_head_and_back():
 @pytest.mark.slow  # ~2 min on a loaded core: an equilibrium and 8 steady states per fit step
 def test_fit_recovers_neck_stiffness():
     """Synthetic head and hip data (jaxseat.simulate at 60 N m/rad) give back the neck stiffness
-    from a start at 35 N m/rad."""
+    from a start at 48 N m/rad."""
     steady = {"transient_seconds": 1.0, "transient_time_constants": 8.0, "window_cycles": 2}
     freqs = [2.0, 2.5, 3.0, 4.0]
     rows = {
@@ -360,7 +365,9 @@ def test_fit_recovers_neck_stiffness():
 
     table = jaxseat.simulate(config(60.0), rows)
     assert table.pop("failed") == 0 and len(table["freq_hz"]) == 8
-    res = jaxseat.fit(config(35.0), data=table, progress=False)
+    # head_x has an antiresonance that crosses 2.5 Hz near 45 N m/rad: from below ~40 the loss has
+    # another local minimum (at 32 N m/rad); the start is 20 % off, inside the basin
+    res = jaxseat.fit(config(48.0), data=table, progress=False)
     assert res.params["occupant.neck_stiffness"] == pytest.approx(60.0, rel=1e-3)
     assert "head_x" in res.output_names
 
