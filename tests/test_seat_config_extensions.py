@@ -298,7 +298,8 @@ def test_stiff_back_pivot_gives_the_rigid_results():
     fr = {"analysis": {"kind": "modes"}}
     f_r = jaxseat.run({**rigid, **fr}, progress=False)["natural_frequency"].values
     f_s = jaxseat.run({**stiff, **fr}, progress=False)["natural_frequency"].values
-    np.testing.assert_allclose(f_s[:, :4], f_r, rtol=2e-3)
+    # O(1/k), 0.4 % at 1e6 N m/rad (the 1/k law itself: test_seat_head_back.py)
+    np.testing.assert_allclose(f_s[:, :4], f_r, rtol=1e-2)
     sw = {"analysis": {"kind": "frequency_response"}, "sweep": {"freq_hz": [4.0], "harmonics": 1}}
     sw["excitation"] = {"accel_g": 0.05}
     h_r = jaxseat.run({**rigid, **sw}, progress=False)
