@@ -12,6 +12,9 @@ from ._peaks import global_peak as global_peak
 from ._peaks import peak_frequency as peak_frequency
 from ._ride import ride as ride
 from ._ride import ride_metrics as ride_metrics
+from ._ride_biodynamics import normalized_apparent_mass as normalized_apparent_mass
+from ._ride_biodynamics import resonance_vs_level as resonance_vs_level
+from ._ride_linear import linear_response as linear_response
 from ._ride_linear import linear_seat_value as linear_seat_value
 from ._ride_linear import linearization as linearization
 from ._ride_linear import transmissibility as transmissibility

@@ -14,6 +14,12 @@ from ._foam_id import plot_foam_fit as plot_foam_fit
 from ._response import plot_response_axes as plot_response_axes
 from ._response import plot_response_panels as plot_response_panels
 from ._result import plot_result as plot_result
+from ._ride import plot_normalized_apparent_mass as plot_normalized_apparent_mass
+from ._ride import plot_resonance_vs_level as plot_resonance_vs_level
+from ._ride import plot_ride_record as plot_ride_record
+from ._ride import plot_seat_design as plot_seat_design
+from ._ride import plot_seat_vs_thickness as plot_seat_vs_thickness
+from ._ride import plot_weightings as plot_weightings
 from ._seat import modes_table as modes_table
 from ._seat import plot_fig10 as plot_fig10
 from ._seat import plot_fig11 as plot_fig11

@@ -14,3 +14,4 @@ from ._fits import sdof_experiment as sdof_experiment
 from ._foam_block import reproduce_foam_block as reproduce_foam_block
 from ._paper import reproduce as reproduce
 from ._seat import reproduce_seat as reproduce_seat
+from ._seat_design import seat_design as seat_design

@@ -5,7 +5,9 @@
   each checked by up and down sweeps at 0.01, 0.1 and 0.2 g (``sdof_damping_fit.*``);
 - (b) the seat's unpublished geometry calibrated to the paper's H-point peaks
   (``seat_calibration.*`` and the calibrated config ``seat_frf_calibrated.toml``; the experiment
-  script ``experiments/calibrate_seat.py`` writes the same config into ``configs/examples/``).
+  script ``experiments/calibrate_seat.py`` writes the same config into ``configs/examples/``);
+- (c) the seat designed by gradient for minimal SEAT under EM6 and a class-C road at 60 km/h,
+  verified by nonlinear rides (``seat_design.*``, :func:`jaxseat.reproduce.seat_design`).
 
 The two-stage foam identification on a synthetic cyclic record is a separate script
 (``experiments/fit_foam_two_stage.py``): it takes seconds and reproduces no figure.
@@ -23,6 +25,7 @@ from ..analyses import run
 from ..plots import plot_sdof_fit
 from . import _sdof_fit as _sdof_fit
 from ._calibration_report import calibrate_seat_report
+from ._seat_design import seat_design
 
 
 def _log(progress: bool, msg: str):
@@ -63,6 +66,7 @@ def reproduce_fits(outdir: Path, progress: bool = True) -> dict:
         "nonlinear_after": cal["nonlinear"]["after"],
         "wall_time_s": time.perf_counter() - t0,
     }
+    summary["seat_design"] = seat_design(outdir, progress)
     (outdir / "summary.json").write_text(json.dumps(summary, indent=1, default=_plain))
     return summary
 

@@ -14,22 +14,26 @@ from pathlib import Path
 from ._common import rounded
 from ._fits import reproduce_fits
 from ._foam_block import reproduce_foam_block
+from ._ride import reproduce_ride
 from ._seat import reproduce_seat
 
 
 def reproduce(outdir: Path, progress: bool = True, with_fits: bool = False) -> dict:
-    """Write Figs. 1, 6, 7, 8(a–c), 9(a–d) and the seat's Figs. 10–12 (PNG + NetCDF + TOML) into
-    ``outdir``; ``with_fits`` adds the identification experiments under ``outdir/fits``.
+    """Write Figs. 1, 6, 7, 8(a–c), 9(a–d), the seat's Figs. 10–12 (PNG + NetCDF + TOML) and the
+    ride-comfort figures (``ride_*.png``) into ``outdir``; ``with_fits`` adds the identification
+    experiments and the seat design under ``outdir/fits`` (and time-domain points to the ride figures).
 
     Returns the key numbers (also written to ``outdir/summary.json``): compressions, natural
     frequencies, the Fig. 8/9 peaks and harmonic observations per foam mode, the seat's
-    equilibrium, modes and Fig. 10–12 peaks (``"seat"``), the convergence record of every sweep
-    and the wall times (s).
+    equilibrium, modes and Fig. 10–12 peaks (``"seat"``), the ride figures' numbers (``"ride"``),
+    the convergence record of every sweep and the wall times (s).
     """
     outdir = Path(outdir)
     t_start = time.perf_counter()
     summary = reproduce_foam_block(outdir, progress)
     summary["seat"] = reproduce_seat(outdir, progress)
+    q_seat = summary["seat"].get("equilibrium", {}).get("q")
+    summary["ride"] = reproduce_ride(outdir, progress, q_seat, time_points=(30, 50, 80) if with_fits else ())
     if with_fits:  # identification experiments: outdir/fits/
         summary["fits"] = reproduce_fits(outdir / "fits", progress)
     summary["wall_time_s"] = rounded(time.perf_counter() - t_start)

@@ -1,0 +1,219 @@
+"""Ride-comfort figures of ``jaxseat reproduce`` (cheap: the spectral shortcut and closed forms).
+
+- ``ride_weightings.png``: |W(f)| of Wb, Wc, Wd, We, Wf, Wj, Wk;
+- ``ride_em6_seat.png``: an EM6 ride of the default seat (one seed, 20 s at 200 Hz): floor and
+  H-point Wk-weighted accelerations and their 1 s running r.m.s.; the seat record is the periodic
+  response of the seat linearized about its static equilibrium (the nonlinear ride agrees to about
+  1 % at this level, see ``seat_vs_thickness``'s time-domain points);
+- ``ride_seat_vs_thickness.png``: SEAT (EM6) against the cushion foam thickness, a vmapped grid of
+  the spectral shortcut, each thickness at its own static equilibrium, with nonlinear time-domain
+  rides at ``time_points`` thicknesses (none by default: ``--with-fits`` adds them);
+- ``ride_apparent_mass.png`` and ``ride_resonance_vs_level.png``: the normalized apparent mass per
+  level and its resonance against the excitation level, from the foam-block (Fig. 8, 2.5 kg, both
+  foam modes) and seat (Fig. 12) frequency responses already written.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import xarray as xr
+
+from .. import plots
+from ..analyses import linear_response, linear_seat_value, normalized_apparent_mass, resonance_vs_level, run
+from ..comfort import WEIGHTINGS, input_spectrum, running_rms, synthesis_frequencies, synthesize, weighted
+from ..comfort import weighting as weighting_response
+from ..identification import base_model_from_config
+from ..io import to_netcdf
+from ._common import logger, rounded
+from ._seat_design import HIP_Z, design_model, ride_config, theta_default
+
+RIDE_INPUT = "EM6"
+RIDE_FS, RIDE_DURATION = 200.0, 20.0
+THICKNESS_MM = tuple(range(30, 101, 5))
+
+
+def weighting_dataset(f_hz=None) -> xr.Dataset:
+    """|W(f)| of every weighting (dims weighting × freq_hz)."""
+    f = np.logspace(-1, np.log10(400.0), 300) if f_hz is None else np.asarray(f_hz)
+    names = sorted(WEIGHTINGS)
+    mag = np.stack([np.abs(np.asarray(weighting_response(n, f))) for n in names])
+    return xr.Dataset(
+        {"magnitude": (("weighting", "freq_hz"), mag, {"units": "1"})},
+        coords={"weighting": names, "freq_hz": ("freq_hz", f, {"units": "Hz"})},
+    )
+
+
+def seat_at_equilibrium(q_seat: dict | None = None):
+    """The default seat with ``q_guess`` at its equilibrium (``q_seat``: the ``reproduce`` summary's
+    ``seat.equilibrium.q``; None settles it, ~10-25 s)."""
+    base, _ = base_model_from_config()
+    if q_seat is None:
+        from ._seat_design import default_seat
+
+        return default_seat()
+    q = np.array(
+        [q_seat["xi_m"], q_seat["zeta_m"]]
+        + [np.deg2rad(q_seat[f"theta{i}_deg"]) for i in (1, 2, 3)]
+    )  # fmt: skip
+    base = eqx.tree_at(lambda m: m.q_guess, base, jnp.asarray(q))
+    q = np.asarray(base.solve_equilibrium().q)
+    return eqx.tree_at(lambda m: m.q_guess, base, jnp.asarray(q)), q
+
+
+@eqx.filter_jit
+def _em_record(base, floor):
+    aux = base.prepare()
+    return linear_response(base, floor, RIDE_FS, (HIP_Z,), jnp.ones(1), aux)[0]
+
+
+def ride_record_dataset(base, seed: int = 0) -> xr.Dataset:
+    """EM-class floor record and the linearized seat's H-point response, weighted, with 1 s running
+    r.m.s. (m/s²)."""
+    f = synthesis_frequencies(RIDE_DURATION, RIDE_FS)
+    floor = synthesize(f, input_spectrum(RIDE_INPUT, f), RIDE_DURATION, RIDE_FS, jax.random.PRNGKey(seed))
+    seat = _em_record(base, floor)
+    t = np.arange(floor.shape[-1]) / RIDE_FS
+    data = {}
+    for name, sig in (("floor", floor), ("seat", seat)):
+        w = weighted(sig, RIDE_FS, "Wk")
+        data[f"{name}_w"] = ("time", np.asarray(w), {"units": "m/s^2"})
+        data[f"{name}_running_rms"] = ("time", np.asarray(running_rms(w, RIDE_FS)), {"units": "m/s^2"})
+    ds = xr.Dataset(data, coords={"time": ("time", t, {"units": "s"})})
+    ws = float(np.sqrt(np.mean(ds["seat_w"].values ** 2)))
+    wf = float(np.sqrt(np.mean(ds["floor_w"].values ** 2)))
+    ds.attrs.update(
+        title=f"{RIDE_INPUT} ride of the default seat (linearized), seed {seed}: SEAT {ws / wf:.3f}",
+        SEAT=ws / wf,
+    )
+    return ds
+
+
+@eqx.filter_jit
+def _seat_grid(base, q0, thickness_m, f_hz, psd):
+    def one(t):
+        theta = jnp.stack([t, jnp.ones(()), base.seat.damping])
+        q = jnp.asarray(q0).at[1].add(t - base.seat.foam_thickness_bottom)  # the body rides higher
+        model = design_model(base, theta, q)
+        eq = model.solve_equilibrium(iterations=20)
+        return linear_seat_value(model, f_hz, psd, HIP_Z, 1.0, "Wk", aux=eq), eq.residual, eq.q[1]
+
+    return jax.vmap(one)(thickness_m)
+
+
+def thickness_dataset(base, q0, thickness_mm=THICKNESS_MM, time_points=(), seeds=4) -> xr.Dataset:
+    """SEAT (EM6, spectral shortcut) on the thickness grid; nonlinear rides at ``time_points`` (mm)."""
+    f = np.arange(1, 1201) * 0.05
+    t_m = np.asarray(thickness_mm, float) * 1e-3
+    seat, res, zeta = (
+        np.asarray(x) for x in _seat_grid(base, q0, jnp.asarray(t_m), f, input_spectrum(RIDE_INPUT, f))
+    )
+    seat = np.where(res < 1e-6, seat, np.nan)  # an unconverged equilibrium is not drawn
+    ds = xr.Dataset(
+        {
+            "SEAT_linear": ("thickness_mm", seat, {"units": "1"}),
+            "h_point_height": ("thickness_mm", zeta, {"units": "m"}),
+            "equilibrium_residual": ("thickness_mm", res, {"units": "N"}),
+        },
+        coords={"thickness_mm": ("thickness_mm", np.asarray(thickness_mm, float), {"units": "mm"})},
+        attrs={"title": f"SEAT under {RIDE_INPUT} against seat-cushion foam thickness"},
+    )
+    if time_points:
+        vals = []
+        for tp in time_points:
+            theta = theta_default()
+            theta[0] = tp * 1e-3
+            r = run(ride_config(theta, RIDE_INPUT, range(seeds), RIDE_DURATION, RIDE_FS), progress=False)
+            vals.append(r["SEAT"].values.ravel())
+        ds["SEAT_time"] = (("thickness_time_mm", "seed"), np.asarray(vals), {"units": "1"})
+        ds = ds.assign_coords(thickness_time_mm=("thickness_time_mm", np.asarray(time_points, float)))
+    return ds
+
+
+RESONANCE_SOURCES = (
+    ("foam block 2.5 kg, elastic", "fig08_elastic.nc"),
+    ("foam block 2.5 kg, viscoelastic", "fig08_viscoelastic.nc"),
+    ("seat (H-point force)", "fig12_sth.nc"),
+)
+
+
+def resonance_dataset(outdir: Path, path: Path | None = None) -> xr.Dataset | None:
+    """Apparent-mass resonance (Hz) per level of the foam block (2.5 kg, Fig. 8) and the seat
+    (Fig. 12), upward sweeps, from the frequency responses in ``outdir`` (None if absent); with
+    ``path``, also the figure of the normalized apparent mass per level."""
+    rows, panels = {}, []
+    for label, name in RESONANCE_SOURCES:
+        p = outdir / name
+        if not p.exists():
+            continue
+        with xr.open_dataset(p) as d:
+            d = d.load()
+        d = d.sel(direction="up") if "direction" in d.dims else d
+        r = resonance_vs_level(d)
+        rows[label] = (d["accel_g"].values, r.values)
+        panels.append((label, normalized_apparent_mass(d), r))
+    if not rows:
+        return None
+    if path is not None:
+        plots.plot_normalized_apparent_mass(panels, path)
+    levels = np.unique(np.concatenate([lv for lv, _ in rows.values()]))
+    res = np.full((len(rows), levels.size), np.nan)
+    for i, (lv, r) in enumerate(rows.values()):
+        res[i, np.searchsorted(levels, lv)] = r
+    return xr.Dataset(
+        {"resonance_hz": (("model", "level"), res, {"units": "Hz"})},
+        coords={"model": list(rows), "level": ("level", levels, {"units": "g"})},
+    )
+
+
+def reproduce_ride(outdir: Path, progress: bool = True, q_seat: dict | None = None, time_points=()) -> dict:
+    """Write the ride figures (PNG + NetCDF) into ``outdir``; return their key numbers."""
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    log = logger(progress)
+    t_start = time.perf_counter()
+    summary: dict = {}
+    w = weighting_dataset()
+    to_netcdf(w, outdir / "ride_weightings.nc")
+    plots.plot_weightings(w, outdir / "ride_weightings.png")
+    summary["Wk_at_1hz"] = rounded(np.abs(weighting_response("Wk", 1.0)))
+    t0 = time.perf_counter()
+    base, q0 = seat_at_equilibrium(q_seat)
+    rec = ride_record_dataset(base)
+    to_netcdf(rec, outdir / "ride_em6_seat.nc")
+    plots.plot_ride_record(rec, outdir / "ride_em6_seat.png")
+    summary["em6_seat_linear_SEAT_seed0"] = rounded(rec.attrs["SEAT"])
+    log("ride_weightings.png, ride_em6_seat.png", t0)
+    t0 = time.perf_counter()
+    th = thickness_dataset(base, q0, time_points=time_points)
+    to_netcdf(th, outdir / "ride_seat_vs_thickness.nc")
+    plots.plot_seat_vs_thickness(th, outdir / "ride_seat_vs_thickness.png")
+    summary["seat_vs_thickness"] = {
+        f"{t:g}mm": rounded(s)
+        for t, s in zip(th["thickness_mm"].values, th["SEAT_linear"].values, strict=True)
+    }
+    if "SEAT_time" in th:
+        summary["seat_vs_thickness_time_domain"] = {
+            f"{t:g}mm": rounded(s)
+            for t, s in zip(th["thickness_time_mm"].values, th["SEAT_time"].mean("seed").values, strict=True)
+        }
+    log("ride_seat_vs_thickness.png", t0)
+    res = resonance_dataset(outdir, outdir / "ride_apparent_mass.png")
+    if res is not None:
+        to_netcdf(res, outdir / "ride_resonance_vs_level.nc")
+        plots.plot_resonance_vs_level(res, outdir / "ride_resonance_vs_level.png")
+        summary["resonance_vs_level_hz"] = {
+            str(m): {
+                f"{lv:g}g": rounded(v)
+                for lv, v in zip(res["level"].values, res["resonance_hz"].sel(model=m).values, strict=True)
+                if np.isfinite(v)
+            }
+            for m in res["model"].values
+        }
+    summary["wall_time_s"] = rounded(time.perf_counter() - t_start)
+    return summary
