@@ -46,16 +46,27 @@ def normalized_apparent_mass(ds: xr.Dataset) -> xr.DataArray:
 
 def resonance_vs_level(ds: xr.Dataset, level: str = "accel_g", band: tuple[float, float] | None = None):
     """Frequency (Hz) of the largest peak of the normalized apparent mass per excitation level (and
-    per every other dimension but ``freq_hz``); NaN where the curve has no interior peak."""
+    per every other dimension but ``freq_hz``), refined by the vertex of the parabola through the
+    log values at the peak sample and its neighbours; NaN where the curve has no interior peak."""
     nam = normalized_apparent_mass(ds)
     if level not in nam.dims:
         raise ValueError(
             f"resonance_vs_level: the dataset has no {level!r} dimension (dims {dict(nam.sizes)})"
         )
 
+    f = ds["freq_hz"].values
+
     def peak(v):
-        p = find_peaks(ds["freq_hz"].values, v, n=None, band=band)
-        return max(p, key=lambda d: d["value"])["freq_hz"] if p else np.nan
+        p = find_peaks(f, v, n=None, band=band)
+        if not p:
+            return np.nan
+        i = max(p, key=lambda d: d["value"])["index"]
+        if not 0 < i < f.size - 1:
+            return f[i]
+        y0, y1, y2 = np.log(v[i - 1 : i + 2])  # vertex of the parabola through the log values
+        den = y0 - 2.0 * y1 + y2
+        delta = 0.5 * (y0 - y2) / den if den < 0 else 0.0
+        return f[i] + np.clip(delta, -0.5, 0.5) * 0.5 * (f[i + 1] - f[i - 1])
 
     out = xr.apply_ufunc(peak, nam, input_core_dims=[["freq_hz"]], vectorize=True)
     return out.rename("resonance_hz").assign_attrs(units="Hz", long_name="apparent-mass resonance frequency")

@@ -171,7 +171,13 @@ def resonance_dataset(outdir: Path, path: Path | None = None) -> xr.Dataset | No
     )
 
 
-def reproduce_ride(outdir: Path, progress: bool = True, q_seat: dict | None = None, time_points=()) -> dict:
+def reproduce_ride(
+    outdir: Path,
+    progress: bool = True,
+    q_seat: dict | None = None,
+    time_points=(),
+    thickness_mm=THICKNESS_MM,
+) -> dict:
     """Write the ride figures (PNG + NetCDF) into ``outdir``; return their key numbers."""
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
@@ -190,7 +196,7 @@ def reproduce_ride(outdir: Path, progress: bool = True, q_seat: dict | None = No
     summary["em6_seat_linear_SEAT_seed0"] = rounded(rec.attrs["SEAT"])
     log("ride_weightings.png, ride_em6_seat.png", t0)
     t0 = time.perf_counter()
-    th = thickness_dataset(base, q0, time_points=time_points)
+    th = thickness_dataset(base, q0, thickness_mm, time_points=time_points)
     to_netcdf(th, outdir / "ride_seat_vs_thickness.nc")
     plots.plot_seat_vs_thickness(th, outdir / "ride_seat_vs_thickness.png")
     summary["seat_vs_thickness"] = {

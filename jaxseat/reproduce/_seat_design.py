@@ -192,7 +192,7 @@ def optimize_design(
 
     def evaluate(x, rows, aux):
         loss, grad, new = np.full(len(x), np.nan), np.zeros_like(x), [None] * len(x)
-        for i in rows:
+        for i in np.flatnonzero(rows):
             u = jnp.asarray(x[i])
             q = jnp.asarray(q0 if aux[i] is None else aux[i]["q"])
             y, jac = _seat_jac(base, physical(params, u), q, f_hz, psd)
