@@ -3,11 +3,12 @@
 - ``ride_weightings.png``: |W(f)| of Wb, Wc, Wd, We, Wf, Wj, Wk;
 - ``ride_em6_seat.png``: an EM6 ride of the default seat (one seed, 20 s at 200 Hz): floor and
   H-point Wk-weighted accelerations and their 1 s running r.m.s.; the seat record is the periodic
-  response of the seat linearized about its static equilibrium (the nonlinear ride agrees to about
-  1 % at this level, see ``seat_vs_thickness``'s time-domain points);
-- ``ride_seat_vs_thickness.png``: SEAT (EM6) against the cushion foam thickness, a vmapped grid of
-  the spectral shortcut, each thickness at its own static equilibrium, with nonlinear time-domain
-  rides at ``time_points`` thicknesses (none by default: ``--with-fits`` adds them);
+  response of the seat linearized about its static equilibrium (at the full EM6 level the nonlinear
+  ride reads a higher SEAT: see the time-domain points and the seat design);
+- ``ride_seat_vs_thickness.png``: SEAT (EM6) against the cushion foam thickness, 30-100 mm: the
+  equilibria by Newton continuation from the default 50 mm outward (one ``lax.scan`` each way), the
+  transmissibilities vmapped over the grid, all in one compiled call; nonlinear time-domain rides
+  at ``time_points`` thicknesses (none by default: ``--with-fits`` adds 30, 50 and 80 mm);
 - ``ride_apparent_mass.png`` and ``ride_resonance_vs_level.png``: the normalized apparent mass per
   level and its resonance against the excitation level, from the foam-block (Fig. 8, 2.5 kg, both
   foam modes) and seat (Fig. 12) frequency responses already written.
@@ -25,7 +26,7 @@ import numpy as np
 import xarray as xr
 
 from .. import plots
-from ..analyses import linear_response, linear_seat_value, normalized_apparent_mass, resonance_vs_level, run
+from ..analyses import normalized_apparent_mass, resonance_vs_level, run, transmissibility
 from ..comfort import WEIGHTINGS, input_spectrum, running_rms, synthesis_frequencies, synthesize, weighted
 from ..comfort import weighting as weighting_response
 from ..identification import base_model_from_config
@@ -35,7 +36,9 @@ from ._seat_design import HIP_Z, design_model, ride_config, theta_default
 
 RIDE_INPUT = "EM6"
 RIDE_FS, RIDE_DURATION = 200.0, 20.0
-THICKNESS_MM = tuple(range(30, 101, 5))
+THICKNESS_MM = tuple(np.arange(30.0, 100.1, 2.5))
+NEWTON_ITERATIONS = 10  # per substep of the thickness continuation
+SUBSTEPS = 4  # Newton continuation steps per 2.5 mm grid step
 
 
 def weighting_dataset(f_hz=None) -> xr.Dataset:
@@ -67,60 +70,102 @@ def seat_at_equilibrium(q_seat: dict | None = None):
 
 
 @eqx.filter_jit
-def _em_record(base, floor):
-    aux = base.prepare()
-    return linear_response(base, floor, RIDE_FS, (HIP_Z,), jnp.ones(1), aux)[0]
+def _thickness_kernel(base, q0, path_down, path_up, f_hz):
+    """Equilibria along the thickness paths (each from the default outward, Newton warm-started at
+    the previous point) and the H-point transmissibility at each, vmapped."""
+
+    def theta(t):
+        return jnp.stack([t, jnp.ones(()), base.seat.damping])
+
+    def step(carry, t):
+        q, t_prev = carry
+        for k in range(1, SUBSTEPS + 1):  # short Newton continuation steps between grid points
+            tk = t_prev + (t - t_prev) * k / SUBSTEPS
+            eq = design_model(base, theta(tk), q).solve_equilibrium(iterations=NEWTON_ITERATIONS)
+            good = jnp.isfinite(eq.residual) & (eq.residual < 1e-6)
+            q = jnp.where(good, eq.q, q)  # a failed step keeps the last good equilibrium
+        return (q, t), eq
+
+    eqs = [jax.lax.scan(step, (jnp.asarray(q0), path[0]), path)[1] for path in (path_down, path_up)]
+    eq = jax.tree.map(lambda a, b: jnp.concatenate([a, b]), *eqs)
+    thick = jnp.concatenate([path_down, path_up])
+
+    def trans(t, e):
+        model = design_model(base, theta(t), e.q)
+        return transmissibility(model, f_hz, (HIP_Z,), jnp.ones(1), e)[0]
+
+    return thick, jax.vmap(trans)(thick, eq), eq.residual, eq.q[:, 1]
 
 
-def ride_record_dataset(base, seed: int = 0) -> xr.Dataset:
-    """EM-class floor record and the linearized seat's H-point response, weighted, with 1 s running
-    r.m.s. (m/s²)."""
+def thickness_response(base, q0, thickness_mm=THICKNESS_MM) -> xr.Dataset:
+    """H-point transmissibility (thickness_mm × freq_hz) of the linearized seat on the record's bins
+    (0 to fs/2 in 1/T steps), each thickness at its own static equilibrium."""
+    t = np.unique(np.asarray(thickness_mm, float)) * 1e-3
+    t0 = float(base.seat.foam_thickness_bottom)
+    down = np.concatenate([[t0], t[t < t0][::-1]])  # both paths start at the default
+    up = np.concatenate([[t0], t[t > t0]])
+    n = int(round(RIDE_DURATION * RIDE_FS))
+    f = np.arange(n // 2 + 1) / RIDE_DURATION
+    thick, trans, res, zeta = (
+        np.asarray(x) for x in _thickness_kernel(base, q0, jnp.asarray(down), jnp.asarray(up), f)
+    )
+    keep = np.sort(np.unique(thick, return_index=True)[1])
+    order = keep[np.argsort(thick[keep])]
+    return xr.Dataset(
+        {
+            "transmissibility": (("thickness_mm", "freq_hz"), trans[order], {"units": "1"}),
+            "equilibrium_residual": ("thickness_mm", res[order], {"units": "N"}),
+            "h_point_height": ("thickness_mm", zeta[order], {"units": "m"}),
+        },
+        coords={"thickness_mm": 1e3 * thick[order], "freq_hz": ("freq_hz", f, {"units": "Hz"})},
+    )
+
+
+def spectral_seat(trans: np.ndarray, f_hz: np.ndarray, psd: np.ndarray) -> np.ndarray:
+    """SEAT (1) of transmissibilities ``trans`` (..., F) under the floor PSD on the bins ``f_hz``."""
+    w2 = np.abs(np.asarray(weighting_response("Wk", f_hz))) ** 2 * psd
+    return np.sqrt(np.sum(w2 * np.abs(trans) ** 2, -1) / np.sum(w2))
+
+
+def ride_record_dataset(trans: np.ndarray, seed: int = 0) -> xr.Dataset:
+    """EM-class floor record and the linearized seat's periodic H-point response (its
+    transmissibility ``trans`` on the record's bins), Wk-weighted, with 1 s running r.m.s. (m/s²)."""
     f = synthesis_frequencies(RIDE_DURATION, RIDE_FS)
     floor = synthesize(f, input_spectrum(RIDE_INPUT, f), RIDE_DURATION, RIDE_FS, jax.random.PRNGKey(seed))
-    seat = _em_record(base, floor)
-    t = np.arange(floor.shape[-1]) / RIDE_FS
+    floor = np.asarray(floor)
+    tr = np.asarray(trans).copy()
+    tr[-1] = tr[-1].real  # the Nyquist cosine of a real record carries no phase
+    seat = np.fft.irfft(np.fft.rfft(floor) * tr, n=floor.size)
+    t = np.arange(floor.size) / RIDE_FS
     data = {}
     for name, sig in (("floor", floor), ("seat", seat)):
-        w = weighted(sig, RIDE_FS, "Wk")
+        w = weighted(jnp.asarray(sig), RIDE_FS, "Wk")
         data[f"{name}_w"] = ("time", np.asarray(w), {"units": "m/s^2"})
         data[f"{name}_running_rms"] = ("time", np.asarray(running_rms(w, RIDE_FS)), {"units": "m/s^2"})
     ds = xr.Dataset(data, coords={"time": ("time", t, {"units": "s"})})
-    ws = float(np.sqrt(np.mean(ds["seat_w"].values ** 2)))
-    wf = float(np.sqrt(np.mean(ds["floor_w"].values ** 2)))
+    ratio = float(np.sqrt(np.mean(ds["seat_w"].values ** 2) / np.mean(ds["floor_w"].values ** 2)))
     ds.attrs.update(
-        title=f"{RIDE_INPUT} ride of the default seat (linearized), seed {seed}: SEAT {ws / wf:.3f}",
-        SEAT=ws / wf,
+        title=f"{RIDE_INPUT} ride of the default seat (linearized), seed {seed}: SEAT {ratio:.3f}",
+        SEAT=ratio,
     )
     return ds
 
 
-@eqx.filter_jit
-def _seat_grid(base, q0, thickness_m, f_hz, psd):
-    def one(t):
-        theta = jnp.stack([t, jnp.ones(()), base.seat.damping])
-        q = jnp.asarray(q0).at[1].add(t - base.seat.foam_thickness_bottom)  # the body rides higher
-        model = design_model(base, theta, q)
-        eq = model.solve_equilibrium(iterations=20)
-        return linear_seat_value(model, f_hz, psd, HIP_Z, 1.0, "Wk", aux=eq), eq.residual, eq.q[1]
-
-    return jax.vmap(one)(thickness_m)
-
-
-def thickness_dataset(base, q0, thickness_mm=THICKNESS_MM, time_points=(), seeds=4) -> xr.Dataset:
-    """SEAT (EM6, spectral shortcut) on the thickness grid; nonlinear rides at ``time_points`` (mm)."""
-    f = np.arange(1, 1201) * 0.05
-    t_m = np.asarray(thickness_mm, float) * 1e-3
-    seat, res, zeta = (
-        np.asarray(x) for x in _seat_grid(base, q0, jnp.asarray(t_m), f, input_spectrum(RIDE_INPUT, f))
-    )
+def thickness_dataset(resp: xr.Dataset, time_points=(), seeds=4) -> xr.Dataset:
+    """SEAT (EM6, spectral shortcut) on the thickness grid of ``resp``; nonlinear rides at
+    ``time_points`` (mm, ``seeds`` records each)."""
+    f = resp["freq_hz"].values
+    psd = np.asarray(input_spectrum(RIDE_INPUT, f))
+    seat = spectral_seat(resp["transmissibility"].values, f, psd)
+    res = resp["equilibrium_residual"].values
     seat = np.where(res < 1e-6, seat, np.nan)  # an unconverged equilibrium is not drawn
     ds = xr.Dataset(
         {
             "SEAT_linear": ("thickness_mm", seat, {"units": "1"}),
-            "h_point_height": ("thickness_mm", zeta, {"units": "m"}),
-            "equilibrium_residual": ("thickness_mm", res, {"units": "N"}),
+            "h_point_height": resp["h_point_height"],
+            "equilibrium_residual": resp["equilibrium_residual"],
         },
-        coords={"thickness_mm": ("thickness_mm", np.asarray(thickness_mm, float), {"units": "mm"})},
+        coords={"thickness_mm": ("thickness_mm", resp["thickness_mm"].values, {"units": "mm"})},
         attrs={"title": f"SEAT under {RIDE_INPUT} against seat-cushion foam thickness"},
     )
     if time_points:
@@ -190,13 +235,15 @@ def reproduce_ride(
     summary["Wk_at_1hz"] = rounded(np.abs(weighting_response("Wk", 1.0)))
     t0 = time.perf_counter()
     base, q0 = seat_at_equilibrium(q_seat)
-    rec = ride_record_dataset(base)
+    resp = thickness_response(base, q0, thickness_mm)
+    i0 = int(np.argmin(np.abs(resp["thickness_mm"].values - 1e3 * float(base.seat.foam_thickness_bottom))))
+    rec = ride_record_dataset(resp["transmissibility"].values[i0])
     to_netcdf(rec, outdir / "ride_em6_seat.nc")
     plots.plot_ride_record(rec, outdir / "ride_em6_seat.png")
     summary["em6_seat_linear_SEAT_seed0"] = rounded(rec.attrs["SEAT"])
     log("ride_weightings.png, ride_em6_seat.png", t0)
     t0 = time.perf_counter()
-    th = thickness_dataset(base, q0, thickness_mm, time_points=time_points)
+    th = thickness_dataset(resp, time_points=time_points)
     to_netcdf(th, outdir / "ride_seat_vs_thickness.nc")
     plots.plot_seat_vs_thickness(th, outdir / "ride_seat_vs_thickness.png")
     summary["seat_vs_thickness"] = {

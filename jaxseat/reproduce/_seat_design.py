@@ -278,15 +278,21 @@ def t_interval(x, level: float = 0.95) -> dict:
 
 
 def verify(theta, name: str, seeds, duration: float, fs: float) -> tuple[dict, xr.Dataset]:
-    """SEAT of design θ from the nonlinear ride over ``seeds`` (t-interval), with the shortcut."""
+    """SEAT of design θ from the nonlinear ride over ``seeds``: mean and t-interval over the seeds
+    whose ride succeeded (status 0, finite), with the shortcut on the same records."""
     t0 = time.perf_counter()
     ds = run(ride_config(theta, name, seeds, duration, fs), progress=False)
     wall = time.perf_counter() - t0
+    status = np.atleast_1d(ds["status"].values)
+    ok = (status == 0) & np.isfinite(np.atleast_1d(ds["SEAT"].values))
     out = {
-        "SEAT": t_interval(ds["SEAT"].values),
-        "SEAT_vdv": t_interval(ds["SEAT_vdv"].values),
-        "SEAT_linear_record": t_interval(ds["SEAT_linear"].values),
-        "status_ok": bool((ds["status"] == 0).all()),
+        k: t_interval(np.atleast_1d(ds[k].values)[ok]) if ok.sum() > 1 else None
+        for k in ("SEAT", "SEAT_vdv", "SEAT_linear")
+    }
+    out |= {
+        "status": status.tolist(),
+        "seeds_ok": int(ok.sum()),
+        "solver_steps": np.atleast_1d(ds["solver_steps"].values).tolist(),
         "wall_time_s": wall,
         "ride_time_per_seed_s": wall / len(seeds),
     }
@@ -366,8 +372,11 @@ def seat_design(
         log(f"{name}: SEAT_linear {rec['SEAT_linear_before']:.4f} -> {rec['SEAT_linear_after']:.4f}", t0)
         for label, theta in (("before", theta_default()), ("after", np.asarray(rec["theta_after"]))):
             t0 = time.perf_counter()
-            rec[f"ride_{label}"], _ = verify(theta, name, range(seeds), duration, fs)
-            log(f"{name} {label}: SEAT {rec[f'ride_{label}']['SEAT']['mean']:.4f} (time domain)", t0)
+            r, ride_ds = verify(theta, name, range(seeds), duration, fs)
+            rec[f"ride_{label}"] = r
+            to_netcdf(ride_ds, outdir / f"seat_design_ride_{name}_{label}.nc")
+            mean = r["SEAT"]["mean"] if r["SEAT"] else float("nan")
+            log(f"{name} {label}: SEAT {mean:.4f} (time domain, {r['seeds_ok']}/{seeds} seeds ok)", t0)
         q_after = jnp.asarray(rec["q_after"])
         trans.append(
             [
