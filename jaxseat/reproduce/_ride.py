@@ -31,6 +31,7 @@ from ..comfort import WEIGHTINGS, input_spectrum, running_rms, synthesis_frequen
 from ..comfort import weighting as weighting_response
 from ..identification import base_model_from_config
 from ..io import to_netcdf
+from ..models import Equilibrium
 from ._common import logger, rounded
 from ._seat_design import HIP_Z, design_model, ride_config, theta_default
 
@@ -70,31 +71,40 @@ def seat_at_equilibrium(q_seat: dict | None = None):
 
 
 @eqx.filter_jit
-def _thickness_kernel(base, q0, path_down, path_up, f_hz):
-    """Equilibria along the thickness paths (each from the default outward, Newton warm-started at
-    the previous point) and the H-point transmissibility at each, vmapped."""
+def _thickness_kernel(base, q0, path, restart, f_hz):
+    """Equilibria along the thickness path (Newton continuation, ``SUBSTEPS`` steps between grid
+    points, back to the default equilibrium where ``restart``) and the H-point transmissibility at
+    each, vmapped. One copy of the Newton solve and one of the linearization get compiled."""
+    t_default = base.seat.foam_thickness_bottom
 
     def theta(t):
         return jnp.stack([t, jnp.ones(()), base.seat.damping])
 
-    def step(carry, t):
+    def newton(t, q):
+        return design_model(base, theta(t), q).solve_equilibrium(iterations=NEWTON_ITERATIONS)
+
+    def step(carry, x):
+        t, again = x
         q, t_prev = carry
-        for k in range(1, SUBSTEPS + 1):  # short Newton continuation steps between grid points
-            tk = t_prev + (t - t_prev) * k / SUBSTEPS
-            eq = design_model(base, theta(tk), q).solve_equilibrium(iterations=NEWTON_ITERATIONS)
+        q = jnp.where(again, jnp.asarray(q0), q)
+        t_prev = jnp.where(again, t_default, t_prev)
+
+        def sub(k, c):
+            eq = newton(t_prev + (t - t_prev) * k / SUBSTEPS, c[0])
             good = jnp.isfinite(eq.residual) & (eq.residual < 1e-6)
-            q = jnp.where(good, eq.q, q)  # a failed step keeps the last good equilibrium
+            return jnp.where(good, eq.q, c[0]), eq  # a failed substep keeps the last good q
+
+        start = Equilibrium(q=q, lam=jnp.zeros(()), residual=jnp.full((), jnp.inf))
+        q, eq = jax.lax.fori_loop(1, SUBSTEPS + 1, sub, (q, start))
         return (q, t), eq
 
-    eqs = [jax.lax.scan(step, (jnp.asarray(q0), path[0]), path)[1] for path in (path_down, path_up)]
-    eq = jax.tree.map(lambda a, b: jnp.concatenate([a, b]), *eqs)
-    thick = jnp.concatenate([path_down, path_up])
+    q0 = jnp.asarray(q0)
+    _, eq = jax.lax.scan(step, (q0, jnp.asarray(t_default)), (path, restart))
 
     def trans(t, e):
-        model = design_model(base, theta(t), e.q)
-        return transmissibility(model, f_hz, (HIP_Z,), jnp.ones(1), e)[0]
+        return transmissibility(design_model(base, theta(t), e.q), f_hz, (HIP_Z,), jnp.ones(1), e)[0]
 
-    return thick, jax.vmap(trans)(thick, eq), eq.residual, eq.q[:, 1]
+    return jax.vmap(trans)(path, eq), eq.residual, eq.q[:, 1]
 
 
 def thickness_response(base, q0, thickness_mm=THICKNESS_MM) -> xr.Dataset:
@@ -102,12 +112,14 @@ def thickness_response(base, q0, thickness_mm=THICKNESS_MM) -> xr.Dataset:
     (0 to fs/2 in 1/T steps), each thickness at its own static equilibrium."""
     t = np.unique(np.asarray(thickness_mm, float)) * 1e-3
     t0 = float(base.seat.foam_thickness_bottom)
-    down = np.concatenate([[t0], t[t < t0][::-1]])  # both paths start at the default
-    up = np.concatenate([[t0], t[t > t0]])
+    down, up = t[t <= t0][::-1], t[t > t0]  # outward from the default, each way
+    thick = np.concatenate([down, up])
+    restart = np.zeros(thick.size, bool)
+    restart[[0, down.size if up.size else 0]] = True
     n = int(round(RIDE_DURATION * RIDE_FS))
     f = np.arange(n // 2 + 1) / RIDE_DURATION
-    thick, trans, res, zeta = (
-        np.asarray(x) for x in _thickness_kernel(base, q0, jnp.asarray(down), jnp.asarray(up), f)
+    trans, res, zeta = (
+        np.asarray(x) for x in _thickness_kernel(base, q0, jnp.asarray(thick), jnp.asarray(restart), f)
     )
     keep = np.sort(np.unique(thick, return_index=True)[1])
     order = keep[np.argsort(thick[keep])]
