@@ -110,8 +110,8 @@ def _thickness_kernel(base, q0, path, restart, f_hz):
 def thickness_response(base, q0, thickness_mm=THICKNESS_MM) -> xr.Dataset:
     """H-point transmissibility (thickness_mm × freq_hz) of the linearized seat on the record's bins
     (0 to fs/2 in 1/T steps), each thickness at its own static equilibrium."""
-    t = np.unique(np.asarray(thickness_mm, float)) * 1e-3
     t0 = float(base.seat.foam_thickness_bottom)
+    t = np.unique(np.round(np.append(np.asarray(thickness_mm, float) * 1e-3, t0), 9))  # default always in
     down, up = t[t <= t0][::-1], t[t > t0]  # outward from the default, each way
     thick = np.concatenate([down, up])
     restart = np.zeros(thick.size, bool)

@@ -351,7 +351,7 @@ def seat_design(
     Writes ``seat_design.json`` (the numbers returned), ``seat_design.png`` (H-point transmissibility
     before/after against the input PSD) and ``seat_design.nc`` into ``outdir``. ``seeds`` random
     records of ``duration`` s at ``fs`` Hz per input and design (before, after) give SEAT with a
-    95 % Student-t interval over seeds.
+    95 % Student-t interval over seeds (``seeds`` < 2: no rides, the spectral shortcut only).
     """
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
@@ -370,7 +370,8 @@ def seat_design(
         t0 = time.perf_counter()
         rec = _design_record(base, q0, name, settings)
         log(f"{name}: SEAT_linear {rec['SEAT_linear_before']:.4f} -> {rec['SEAT_linear_after']:.4f}", t0)
-        for label, theta in (("before", theta_default()), ("after", np.asarray(rec["theta_after"]))):
+        designs = (("before", theta_default()), ("after", np.asarray(rec["theta_after"])))
+        for label, theta in designs if seeds > 1 else ():  # seeds < 2: the shortcut only
             t0 = time.perf_counter()
             r, ride_ds = verify(theta, name, range(seeds), duration, fs)
             rec[f"ride_{label}"] = r
