@@ -117,7 +117,7 @@ def test_reproduce_ride_runs_on_a_tiny_grid(tmp_path):
 
     out = reproduce_ride(tmp_path, progress=False, thickness_mm=(47.5, 52.5))
     assert set(out["seat_vs_thickness"]) == {"47.5mm", "50mm", "52.5mm"}  # the default is always in
-    assert all(1.0 < v < 10.0 for v in out["seat_vs_thickness"].values())  # both equilibria converge
+    assert all(v is not None and 1.0 < v < 10.0 for v in out["seat_vs_thickness"].values())  # all converge
     assert 1.0 < out["em6_seat_linear_SEAT_seed0"] < 10.0
     for name in ("ride_weightings", "ride_em6_seat", "ride_seat_vs_thickness"):
         assert (tmp_path / f"{name}.png").exists() and (tmp_path / f"{name}.nc").exists()

@@ -258,8 +258,8 @@ def reproduce_ride(
     th = thickness_dataset(resp, time_points=time_points)
     to_netcdf(th, outdir / "ride_seat_vs_thickness.nc")
     plots.plot_seat_vs_thickness(th, outdir / "ride_seat_vs_thickness.png")
-    summary["seat_vs_thickness"] = {
-        f"{t:g}mm": rounded(s)
+    summary["seat_vs_thickness"] = {  # None: the equilibrium did not converge
+        f"{t:g}mm": rounded(s) if np.isfinite(s) else None
         for t, s in zip(th["thickness_mm"].values, th["SEAT_linear"].values, strict=True)
     }
     if "SEAT_time" in th:
