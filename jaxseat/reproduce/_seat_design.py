@@ -16,7 +16,9 @@ one, ``dq*/dθ = −J⁻¹ ∂r/∂θ``. Forward mode gives the Jacobian (three 
 
 Constraint: the H-point height ζ* within ``H_TOLERANCE`` of the default (quadratic penalty beyond
 ``PENALTY_MARGIN`` of it) and the largest foam strain below ``STRAIN_LIMIT`` (the valid range of the
-stress law); stability is checked at the optimum (eigenvalues of the linearized state matrix).
+stress law); stability is only checked at the optimum (largest real part of the linearized state
+matrix's eigenvalues), not enforced during the search: read ``max_real_eigenvalue_after`` before
+trusting an optimum (the road optimum of the first run was unstable, see docs/ride.md).
 """
 
 from __future__ import annotations
