@@ -7,17 +7,11 @@ nonlinear ride analysis over 16 seeds (see :func:`jaxseat.reproduce.seat_design`
 Usage: python experiments/seat_design.py [out_dir]
 
 Time: the design itself (settle, gradient check, both optimizations) took 4.2 min on the shared
-2-core machine under load 7-11; each 16-seed verification ride 6-10 min there (see docs/ride.md).
+2-core machine under load 7-11; each 16-seed verification ride 6 min or more there, and some hung
+inside XLA:CPU (see docs/ride.md).
 """
 
-import os
-
-# Two 16-seed seat rides in this session hung for good inside XLA:CPU's multithreaded Eigen pool
-# (every thread idle in a futex wait, the main thread in BlockUntilReady); single-threaded Eigen is
-# the known workaround. Set before JAX starts.
-os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + " --xla_cpu_multi_thread_eigen=false").strip()
-
-import jax  # noqa: E402
+import jax
 
 jax.config.update("jax_enable_x64", True)  # before any JAX computation
 
