@@ -15,7 +15,7 @@ from ._common import _pyplot, _save
 from ._continuation import branch_axes
 from ._modes import plot_modes
 from ._response import plot_response_panels
-from ._ride import plot_ride
+from ._ride_result import plot_ride
 from ._seat_geometry import plot_posture
 from ._transient import plot_transient
 

@@ -38,7 +38,7 @@ from ._seat_config import (
     seat_model,
 )
 from ._seat_extensions import derived_attrs
-from ._seat_results import coordinate_coords, point_coords, q_units
+from ._seat_results import SEGMENT_OF, coordinate_coords, point_coords, q_units, segment_coords
 
 POINT_LABELS = ("A", "B", "C", "D")  # neck, hip, knee, foot (see _seat_results.POINT_NAMES)
 # outputs stored as <name>, <name>_phase (head_x with a head)
@@ -172,7 +172,7 @@ def _ratio_variables(coeffs, z1, zdd1, d3, idx: dict) -> dict:
     data["point_motion_phase"] = variable(
         (*d3, "point", "axis"), ph, "rad", "harmonic-1 phase of the neck, hip, knee and foot"
     )
-    a, ph = _amp_phase(coeffs[..., [idx["theta1"], idx["theta2"], idx["theta3"]], 1])
+    a, ph = _amp_phase(coeffs[..., [i for n, i in idx.items() if n in SEGMENT_OF], 1])
     data["angle"] = variable(
         (*d3, "segment"), np.rad2deg(a), "deg", "harmonic-1 amplitude of the body angles"
     )
@@ -289,7 +289,7 @@ class SeatSetup(FoamModelSetup):
             **point_coords(models, "point", POINT_LABELS),
             **point_coords(models, "all_point"),
             "axis": xr.Variable("axis", ["x", "z"]),
-            "segment": xr.Variable("segment", list(SEGMENTS), {"long_name": "rigid body"}),
+            **segment_coords(models),
             **coordinate_coords(models),
         }
         return head, tail, coords
