@@ -1,5 +1,7 @@
-"""GPU readiness check: foam-block throughput at 10^4 and 10^5 steady states, one seat grid, and
-float32 against float64. Writes a small JSON report. ``--smoke`` runs tiny sizes (CPU CI check).
+"""GPU readiness check: foam-block throughput at 10^4 and 10^5 steady states (transient), 10^5
+and 10^6 by harmonic balance, a seat grid (transient) and a 10^4-point seat grid by harmonic
+balance, and float32 against float64. Writes a small JSON report. ``--smoke`` runs tiny sizes
+(CPU CI check).
 
     python benchmarks/gpu_check.py --out results/gpu_check.json [--smoke]
 
@@ -28,7 +30,7 @@ def _grid(n_mass, n_level, n_freq):
     return masses, levels, freqs
 
 
-def foam_block_run(n_mass, n_level, n_freq, rtol, atol):
+def foam_block_run(n_mass, n_level, n_freq, rtol, atol, method="transient"):
     import jax
     import jax.numpy as jnp
 
@@ -47,7 +49,7 @@ def foam_block_run(n_mass, n_level, n_freq, rtol, atol):
     }
     models = build_foam_blocks(vals, jaxseat.table1())
     settings = jaxseat.SteadyStateSettings(harmonics=2, rtol=rtol, atol=atol, transient_cycles=10.0)
-    args = (models, jnp.asarray(ll * 9.81), jnp.asarray(freqs), settings, "independent")
+    args = (models, jnp.asarray(ll * 9.81), jnp.asarray(freqs), settings, "independent", None, method)
     t0 = time.perf_counter()
     res = jaxseat.sweep_grid(*args)  # compile + first run
     jax.block_until_ready(res.coeffs)
@@ -68,17 +70,18 @@ def foam_block_run(n_mass, n_level, n_freq, rtol, atol):
     }, amp
 
 
-def seat_run(n_freq):
+def seat_run(n_freq, n_thick=2, method="transient"):
     import jaxseat
 
     cfg = {
         "model": "seat_occupant",
-        "seat": {"foam_thickness": {"bottom": [0.045, 0.05]}},
+        "seat": {"foam_thickness": {"bottom": list(np.linspace(0.045, 0.05, n_thick))}},
         "excitation": {"accel_g": 0.02},
         "sweep": {
             "freq_hz": list(np.linspace(4.0, 10.0, n_freq)),
             "direction": "independent",
             "harmonics": 1,
+            "method": method,
         },
         "run": {"progress": False},
     }
@@ -101,8 +104,12 @@ def main():
     import jax
 
     sizes = {"1e4": (25, 4, 100), "1e5": (250, 4, 100)}
+    hb_sizes = {"1e5": (250, 4, 100), "1e6": (2500, 4, 100)}
+    seat_hb = (100, 100)  # thicknesses x frequencies: 10^4 points
     if args.smoke:
         sizes = {"1e4": (2, 2, 4), "1e5": (4, 2, 4)}
+        hb_sizes = {"1e5": (2, 2, 4)}
+        seat_hb = None  # its compile alone takes about a minute on a CPU: full runs only
     if args.child_float32:  # float32 child: the 1e4 grid only, amplitudes to a file
         jax.config.update("jax_enable_x64", False)
         _, amp = foam_block_run(*sizes["1e4"], rtol=1e-5, atol=1e-8)
@@ -120,8 +127,15 @@ def main():
         if name == "1e4":
             amp64 = amp
         print(name, info, flush=True)
+    for name, size in hb_sizes.items():
+        info, _ = foam_block_run(*size, rtol=1e-8, atol=1e-10, method="harmonic_balance")
+        report[f"foam_block_hb_{name}"] = info
+        print("harmonic balance", name, info, flush=True)
     report["seat_grid"] = seat_run(3 if args.smoke else 25)
     print("seat", report["seat_grid"], flush=True)
+    if seat_hb:
+        report["seat_grid_hb"] = seat_run(seat_hb[1], seat_hb[0], method="harmonic_balance")
+        print("seat harmonic balance", report["seat_grid_hb"], flush=True)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     f32 = out.with_suffix(".f32.npy")

@@ -289,11 +289,26 @@ def test_float32_close_to_float64():
     assert err < 5e-4
 
 
-class _StructuredSeat(jaxseat.SeatOccupant):
-    """The seat with the block-elimination hook (q, q̇, Prony states)."""
+class _DenseSeat(jaxseat.SeatOccupant):
+    """The seat without the block-elimination hook (dense Newton systems)."""
 
     def state_structure(self):
-        return (5, self.seat.n_elements * self.foam.n_prony)
+        return (0, 0)
+
+
+def test_seat_state_structure_adds_up_with_head_and_back_pivot():
+    """SeatOccupant.state_structure() = (n_q, n_el·n_prony) with 2 n_q + n_s = n_state for the
+    plain seat (5 coordinates), with a head (6) and with a head and a pivoting back (7)."""
+    from jaxseat.models import Occupant, Seat
+
+    for mdl, nq in (
+        (jaxseat.SeatOccupant(), 5),
+        (jaxseat.SeatOccupant(Occupant(head=True), q_guess=jnp.zeros(6)), 6),
+        (jaxseat.SeatOccupant(Occupant(head=True), Seat(back_pivot=True), q_guess=jnp.zeros(7)), 7),
+    ):
+        q, s = mdl.state_structure()
+        assert q == nq and 2 * q + s == mdl.n_state()
+        assert s == mdl.seat.n_elements * mdl.foam.n_prony
 
 
 @pytest.mark.slow
@@ -311,7 +326,7 @@ def test_seat_matches_shooting():
     sh = jax.jit(jax.vmap(lambda f: shooting(model, jaxseat.Harmonic(f, accel), settings=st)))(fs)
     a_sh = np.abs(np.asarray(sh.coeffs[:, :, 1]))
     amps = {}
-    for name, mdl in (("dense", model), ("structured", _StructuredSeat(q_guess=rep.q))):
+    for name, mdl in (("dense", _DenseSeat(q_guess=rep.q)), ("structured", model)):
         o = jax.jit(jax.vmap(lambda f, mdl=mdl: harmonic_balance(mdl, jaxseat.Harmonic(f, accel), st, hb)))(
             fs
         )

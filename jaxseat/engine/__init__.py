@@ -28,6 +28,7 @@ from ._shooting import PeriodicOrbit as PeriodicOrbit
 from ._shooting import shooting as shooting
 from ._signal import SampledSignal as SampledSignal
 from ._steady_state import STATUS_HB_NOT_CONVERGED as STATUS_HB_NOT_CONVERGED
+from ._steady_state import STATUS_HB_UNVERIFIED as STATUS_HB_UNVERIFIED
 from ._steady_state import STATUS_MAX_STEPS as STATUS_MAX_STEPS
 from ._steady_state import STATUS_MEANINGS as STATUS_MEANINGS
 from ._steady_state import STATUS_NONFINITE as STATUS_NONFINITE

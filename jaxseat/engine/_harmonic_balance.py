@@ -32,6 +32,8 @@ dY/dp = −J⁻¹ ∂R/∂p (implicit function theorem) in forward and reverse m
 
 from __future__ import annotations
 
+import dataclasses
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -42,6 +44,7 @@ from ._model import Harmonic, SteadyStateModel
 from ._shooting import monodromy
 from ._steady_state import (
     STATUS_HB_NOT_CONVERGED,
+    STATUS_HB_UNVERIFIED,
     STATUS_NONFINITE,
     STATUS_OK,
     SteadyState,
@@ -71,9 +74,19 @@ class HarmonicBalanceSettings(eqx.Module):
         line_search: most step halvings of the backtracking line search per iteration.
         retry: a start from a neighbour's orbit (sweeps) that fails or lands on an unstable orbit
             is retried from the static equilibrium (the linear response).
-        homotopy: if the solve still fails or lands on an unstable orbit, it is repeated as an
-            amplitude homotopy over this many levels (accel·j/L, each started from the last),
-            then as a frequency homotopy (f/2 → f); 0 disables both.
+        homotopy: if the solve still fails or lands on a saddle (sign det J < 0, the middle
+            branch between two folds), it is repeated as an amplitude homotopy over this many
+            levels (accel·j/L, each started from the last), then as a frequency homotopy
+            (f/2 → f); 0 disables both.
+        defect_tol: a converged orbit whose ``period_defect`` exceeds this (or whose verification
+            period fails) gets STATUS_HB_UNVERIFIED: too few harmonics for it (raise harmonics).
+        verify_max_steps: step limit of the one verification / monodromy period (a truncation
+            artefact deep in the stiff foam range that needs more is flagged, instead of holding
+            up a vmapped batch).
+        first_pass_iterations: batch sweeps (``independent``) first solve every point with this
+            many Newton iterations and no retries, then re-solve only the failed or unverified
+            points, in compacted chunks, with all of the above (see ``refine``).
+        refine: in that second pass use 2H harmonics and 2N samples (adaptive truncation).
     """
 
     harmonics: int = eqx.field(static=True, default=8)
@@ -85,6 +98,10 @@ class HarmonicBalanceSettings(eqx.Module):
     line_search: int = eqx.field(static=True, default=8)
     retry: bool = eqx.field(static=True, default=True)
     homotopy: int = eqx.field(static=True, default=4)
+    defect_tol: float = eqx.field(static=True, default=1e-3)
+    verify_max_steps: int = eqx.field(static=True, default=4096)
+    first_pass_iterations: int = eqx.field(static=True, default=12)
+    refine: bool = eqx.field(static=True, default=True)
 
     def __check_init__(self):
         if self.harmonics < 1:
@@ -104,6 +121,10 @@ class HarmonicBalanceSettings(eqx.Module):
             raise ValueError("harmonic_balance.homotopy must be >= 0")
         if self.line_search < 0:
             raise ValueError("harmonic_balance.line_search must be >= 0")
+        if not self.defect_tol > 0:
+            raise ValueError(f"harmonic_balance.defect_tol = {self.defect_tol} must be > 0")
+        if self.verify_max_steps < 1 or self.first_pass_iterations < 1:
+            raise ValueError("harmonic_balance.verify_max_steps and first_pass_iterations must be >= 1")
 
 
 def check_harmonics(settings: SteadyStateSettings, hb: HarmonicBalanceSettings) -> None:
@@ -287,21 +308,24 @@ def orbit_diagnostics(model: SteadyStateModel, aux, ys):
     return model.diagnostics(ys, aux)
 
 
-def _floquet(model, drive, aux, y_coeffs, y0, settings: SteadyStateSettings, hb, b: Basis):
-    """(multipliers, Φ_T(y₀) or None, steps) of the orbit (stop-gradient inputs)."""
+def _floquet(model, drive, aux, y_coeffs, y0, settings: SteadyStateSettings, hb, b: Basis, ok=True):
+    """(multipliers, Φ_T(y₀) or None, steps) of the orbit (stop-gradient inputs). Lanes with
+    ``ok`` False (an unconverged Newton) integrate for zero time: from a wild iterate the period
+    could run to max_steps and hold up a whole vmapped batch; steps are capped by
+    ``hb.verify_max_steps``."""
     n = y0.shape[0]
+    settings = dataclasses.replace(settings, max_steps=min(settings.max_steps, hb.verify_max_steps))
     nan_mult = jnp.full((n,), jnp.nan + 0j, jnp.result_type(y0.dtype, jnp.complex64))
     steps = jnp.asarray(0, jnp.int32)
     y_end = None
-    # A lane with a non-finite orbit integrates for zero time (no max_steps spent under vmap).
-    finite = jnp.all(jnp.isfinite(y0))
+    finite = jnp.all(jnp.isfinite(y0)) & ok
     t1 = jnp.where(finite, 1.0 / drive.freq_hz, 0.0)
     y0 = jnp.where(finite, y0, 0.0)
     if hb.floquet == "monodromy":
         mono, y_end, status, steps = monodromy(model, drive, y0, settings, aux, t1)
-        status = jnp.where(finite, status, STATUS_NONFINITE)
-        mult = jnp.where(status == STATUS_OK, jnp.linalg.eigvals(mono), nan_mult)
-        y_end = jnp.where(status == STATUS_OK, y_end, jnp.nan)
+        good = finite & (status == STATUS_OK) & jnp.all(jnp.isfinite(mono))
+        mult = jnp.where(good, jnp.linalg.eigvals(jnp.where(good, mono, 0.0)), nan_mult)
+        y_end = jnp.where(good, y_end, jnp.nan)
     elif hb.floquet == "hill":
         _, cpl = residual_coupling(model, drive, aux, y_coeffs, b)
         jac = dense_jacobian(cpl, b, drive.omega)
@@ -311,9 +335,30 @@ def _floquet(model, drive, aux, y_coeffs, y0, settings: SteadyStateSettings, hb,
         mult = nan_mult
     if hb.verify and y_end is None:
         _, y_end, status, steps = integrate(model, drive, y0, t1, settings, aux)
-        status = jnp.where(finite, status, STATUS_NONFINITE)
-        y_end = jnp.where(status == STATUS_OK, y_end, jnp.nan)
+        y_end = jnp.where(finite & (status == STATUS_OK), y_end, jnp.nan)
     return mult, y_end, steps.astype(jnp.int32)
+
+
+def _core(c: dict) -> dict:
+    """The part of a Newton result that defines the accepted orbit."""
+    return {k: c[k] for k in ("y", "fac", "sig", "r", "done", "finite")}
+
+
+def _schedule(hb: HarmonicBalanceSettings, has_start: bool):
+    """Attempts (accel factor, freq factor, start: 0 given / 1 equilibrium / 2 last, final): from
+    ``start``; then (sweeps) from the equilibrium; then two homotopies from the equilibrium over
+    ``hb.homotopy`` levels each, every level started from the last: in the amplitude (accel·j/L)
+    and in the frequency (f/2 → f, which follows the resonant branch of a hardening system where
+    the amplitude homotopy meets a fold). Only a full-level attempt can end the loop."""
+    sched = [(1.0, 1.0, 0, True)]
+    if has_start and hb.retry:
+        sched.append((1.0, 1.0, 1, True))
+    lv = hb.homotopy
+    for j in range(lv):
+        sched.append(((j + 1) / lv, 1.0, 1 if j == 0 else 2, j + 1 == lv))
+    for j in range(lv):
+        sched.append((1.0, 0.5 + 0.5 * (j + 1) / lv, 1 if j == 0 else 2, j + 1 == lv))
+    return sched
 
 
 def harmonic_balance(
@@ -350,34 +395,16 @@ def harmonic_balance(
     model_c, drive_c, aux_c, y_eq_c = jax.lax.stop_gradient((model, drive, aux, y_eq))
     y_const = equilibrium_coeffs(y_eq_c, hb.harmonics)
     start_c = y_const if start is None else jax.lax.stop_gradient(start).astype(dt)
-    # Attempts: from ``start``; then (sweeps) from the equilibrium; then two homotopies from the
-    # equilibrium over ``hb.homotopy`` levels each, every level started from the last: in the
-    # amplitude (accel·j/L) and in the frequency (from f/2 up to f, which follows the resonant
-    # branch of a hardening system, where the amplitude homotopy meets a fold). Only a full-level
-    # attempt can end the loop; one traced attempt serves all (one compile).
-    sched = [(1.0, 1.0, 0, True)]  # (accel factor, freq factor, start: 0 given / 1 eq / 2 last, final)
-    if start is not None and hb.retry:
-        sched.append((1.0, 1.0, 1, True))
-    lv = hb.homotopy
-    for j in range(lv):
-        sched.append(((j + 1) / lv, 1.0, 1 if j == 0 else 2, j + 1 == lv))
-    for j in range(lv):
-        sched.append((1.0, 0.5 + 0.5 * (j + 1) / lv, 1 if j == 0 else 2, j + 1 == lv))
+    sched = _schedule(hb, start is not None)
     levels = jnp.asarray([x[:2] for x in sched], dt)
     origin = jnp.asarray([x[2] for x in sched])
     counts = jnp.asarray([x[3] for x in sched])
 
     def attempt(y_start, level):
+        # Newton only: the one integration (Floquet, verification) follows at the accepted orbit.
         drive_l = Harmonic(drive_c.freq_hz * level[1], drive_c.accel * level[0], drive_c.phase)
         c = newton(model_c, drive_l, aux_c, y_start, y_eq_c, b, hb, settings.atol, structure)
-        y0 = b.E[0] @ c["y"]
-        mult, y_end, steps = _floquet(model_c, drive_l, aux_c, c["y"], y0, settings, hb, b)
-        fmax = jnp.max(jnp.abs(mult))
-        stable = (fmax <= 1.0 + 1e-9) | (hb.floquet == "none")
-        out = dict(c, mult=mult, steps=steps, good=c["done"] & c["finite"] & stable)
-        if y_end is not None:
-            out["y_end"] = y_end
-        return out
+        return dict(c, good=c["done"] & c["finite"] & (c["fac"]["sign"] > 0))
 
     def again(c):
         k = c["tries"]
@@ -385,14 +412,20 @@ def harmonic_balance(
         y_s = jnp.where(jnp.all(jnp.isfinite(y_s)), y_s, y_const)
         r = attempt(y_s, levels[k])
         r["good"] = r["good"] & counts[k]
-        return dict(r, i=c["i"] + r["i"], steps=c["steps"] + r["steps"], tries=k + 1)
+        # The first converged full-level orbit (maybe a saddle) is kept if nothing better follows.
+        keep = c["best"]["done"] | ~(counts[k] & r["done"] & r["finite"])
+        best = jax.tree.map(lambda old, new: jnp.where(keep, old, new), c["best"], _core(r))
+        return dict(r, i=c["i"] + r["i"], tries=k + 1, best=best)
 
     shapes = jax.eval_shape(attempt, start_c, levels[0])
     init = jax.tree.map(lambda s: jnp.zeros(s.shape, s.dtype), shapes)
     init["tries"] = jnp.asarray(0)
+    init["best"] = _core(init)
     res = jax.lax.while_loop(
         lambda c: (c["tries"] == 0) | (~c["good"] & (c["tries"] < len(sched))), again, init
     )
+    use_best = ~res["good"] & res["best"]["done"]
+    res = dict(res, **jax.tree.map(lambda a, b_: jnp.where(use_best, a, b_), res["best"], _core(res)))
     y_star, sig = res["y"], res["sig"]
     # Implicit-function step: the live residual through the frozen factorized Jacobian.
     r_live = residual(model, drive, aux, y_star, b)
@@ -403,15 +436,20 @@ def harmonic_balance(
     coeffs = harmonic_coefficients(outs, hb.samples, settings.harmonics)
     ys_c = jax.lax.stop_gradient(ys)
     diag = orbit_diagnostics(model_c, aux_c, ys_c)
-    if "y_end" in res:
-        span = jnp.max(ys_c, axis=0) - jnp.min(ys_c, axis=0) + settings.atol
-        defect = jnp.max(jnp.abs(res["y_end"] - b.E[0] @ y_star) / span)
-    else:
-        defect = jnp.asarray(jnp.nan, dt)
-    top = jnp.max(jnp.hypot(y_star[hb.harmonics], y_star[2 * hb.harmonics]) / sig)
     finite = res["finite"] & jnp.all(jnp.isfinite(ys))
-    status = jnp.where(~finite, STATUS_NONFINITE, jnp.where(res["done"], STATUS_OK, STATUS_HB_NOT_CONVERGED))
-    fmax = jnp.max(jnp.abs(res["mult"]))
+    converged = res["done"] & finite
+    y0_c = b.E[0] @ y_star
+    mult, y_end, steps = _floquet(model_c, drive_c, aux_c, y_star, y0_c, settings, hb, b, converged)
+    if y_end is not None:
+        span = jnp.max(ys_c, axis=0) - jnp.min(ys_c, axis=0) + settings.atol
+        defect = jnp.max(jnp.abs(y_end - y0_c) / span)
+        verified = defect <= hb.defect_tol  # False also where the verification period failed
+    else:
+        defect, verified = jnp.asarray(jnp.nan, dt), jnp.asarray(True)
+    top = jnp.max(jnp.hypot(y_star[hb.harmonics], y_star[2 * hb.harmonics]) / sig)
+    status = jnp.where(verified, STATUS_OK, STATUS_HB_UNVERIFIED)
+    status = jnp.where(~finite, STATUS_NONFINITE, jnp.where(~res["done"], STATUS_HB_NOT_CONVERGED, status))
+    fmax = jnp.max(jnp.abs(mult))
     return HarmonicBalanceOrbit(
         coeffs=coeffs,
         state_coeffs=y_coeffs,
@@ -420,11 +458,11 @@ def harmonic_balance(
         top_harmonic=top,
         harmonics_used=jnp.asarray(hb.harmonics, jnp.int32),
         iterations=res["i"],
-        converged=res["done"] & finite,
+        converged=converged,
         status=status.astype(jnp.int32),
         period_defect=defect,
-        steps=res["steps"],
-        multipliers=res["mult"],
+        steps=steps,
+        multipliers=mult,
         floquet_max=fmax,
         stable=fmax <= 1.0 + 1e-9,
         diagnostics=diag,

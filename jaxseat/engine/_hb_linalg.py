@@ -12,6 +12,13 @@ Block elimination. For y = (q, q̇, s) with q̇ = dq/dt exactly and a diagonal �
 state (n_s dense M × M blocks, M = 2H + 1) and the velocities through the kinematic rows
 D Δq − Δv/ω = −R_q, leaving one dense system of size M·n_q. Rows of J that are identically zero
 (the mean of a state nothing drives) are pinned: that unknown gets no step.
+
+Saddle test (Hill). Each Floquet exponent ρ of the orbit gives the eigenvalues −(ρ/ω + ik),
+k = −H..H, of J; complex ρ come in conjugate pairs and a real ρ contributes sign(−ρ) to det J.
+So sign det J < 0 means an odd number of real positive exponents: the orbit is a saddle (the
+middle branch between two folds). The sign comes free with the factorization: for the block
+elimination det J = Π det(J_ss,i) · det(K_red) · ω^(−M·n_q) (scaling and the symmetric
+reordering do not change it).
 """
 
 from __future__ import annotations
@@ -123,15 +130,66 @@ def _flat(x):  # (M, M, a, b) -> (M·a, M·b) with (k, a), (l, b) order
     return x.transpose(0, 2, 1, 3).reshape(m * na, m * nb)
 
 
+def lu_factor(a: Float[Array, "n n"]):
+    """LU with partial pivoting in plain JAX ops: (LU packed, row permutation, sign det P).
+
+    Not ``jax.scipy.linalg.lu_factor``: on CPU that calls LAPACK's getrf, whose OpenBLAS threads
+    (for n ≥ 33) made each tiny factorization ~300× slower on a loaded 2-core machine, and a
+    vmapped one inside the Newton while loop deadlocked XLA CPU at 500 lanes. Here n rank-1 updates
+    (a ``fori_loop``), batched under ``vmap``."""
+    n = a.shape[-1]
+    rows = jnp.arange(n)
+
+    def body(k, c):
+        a, perm, sign = c
+        p = jnp.argmax(jnp.where(rows >= k, jnp.abs(a[:, k]), -1.0))
+        swap = jnp.where(rows == k, p, jnp.where(rows == p, k, rows))
+        a, perm = a[swap], perm[swap]
+        sign = jnp.where(p != k, -sign, sign)
+        below = rows > k
+        lk = jnp.where(below, a[:, k] / a[k, k], 0.0)
+        a = a - jnp.outer(lk, jnp.where(below, a[k], 0.0))
+        a = a.at[:, k].set(jnp.where(below, lk, a[:, k]))
+        return a, perm, sign
+
+    return jax.lax.fori_loop(0, n, body, (a, rows, jnp.ones((), a.dtype)))
+
+
+def lu_solve(lu, b: Array) -> Array:
+    """x with A x = b (b of shape (n,) or (n, k)) from :func:`lu_factor`'s result, by forward and
+    back substitution in plain JAX ops (XLA's triangular solve on CPU is BLAS trsm, see above)."""
+    mat, perm, _ = lu
+    n = mat.shape[-1]
+    cols = jnp.arange(n)
+    y = b[perm]
+
+    def fwd(i, y):  # unit lower triangle
+        return y.at[i].add(-jnp.where(cols < i, mat[i], 0.0) @ y)
+
+    def bwd(j, x):
+        i = n - 1 - j
+        return x.at[i].set((x[i] - jnp.where(cols > i, mat[i], 0.0) @ x) / mat[i, i])
+
+    return jax.lax.fori_loop(0, n, bwd, jax.lax.fori_loop(0, n, fwd, y))
+
+
+def _lu_sign(lu) -> Array:
+    """Sign of det of the matrix factorized by :func:`lu_factor`."""
+    mat, _, sign = lu
+    return sign * jnp.prod(jnp.sign(jnp.diagonal(mat)))
+
+
 def factor(cpl, b: Basis, omega, structure: tuple[int, int], sig):
     """Factorize the Newton system. Dense path (structure (0, 0)): LU of S⁻¹ J S with S the state
-    sizes ``sig`` (rows and columns on the same footing). Structured path: see module docstring."""
+    sizes ``sig`` (rows and columns on the same footing). Structured path: see module docstring.
+    ``sign`` is sign det J (saddle test, module docstring)."""
     m, _, n, _ = cpl.shape
     nq, ns = structure
     if nq == 0:
         s = jnp.tile(sig, m)
         js, _ = _pin(dense_jacobian(cpl, b, omega) * s[None, :] / s[:, None])
-        return dict(lu=jax.scipy.linalg.lu_factor(js), sig=sig)
+        lu = lu_factor(js)
+        return dict(lu=lu, sig=sig, sign=_lu_sign(lu))
     q, v, sl = slice(0, nq), slice(nq, 2 * nq), slice(2 * nq, n)
     c = -cpl / omega
     eye_m = jnp.eye(m, dtype=cpl.dtype)
@@ -144,15 +202,17 @@ def factor(cpl, b: Basis, omega, structure: tuple[int, int], sig):
     rows = jnp.concatenate([jss, jsqv], axis=-1)
     pin = jnp.all(rows == 0, axis=-1)  # (ns, M)
     jss = jss + eye_m * pin[:, None, :].astype(jss.dtype)
-    lu_s = jax.vmap(jax.scipy.linalg.lu_factor)(jss)
-    x = jax.vmap(jax.scipy.linalg.lu_solve)(lu_s, jsqv).reshape(ns, m, m, 2 * nq)  # (i, k, l, b)
+    lu_s = jax.vmap(lu_factor)(jss)
+    sign_s = jnp.prod(jax.vmap(_lu_sign)(lu_s))
+    x = jax.vmap(lu_solve)(lu_s, jsqv).reshape(ns, m, m, 2 * nq)  # (i, k, l, b)
     # Jvs X: Jvs columns in (l', i) order; sum over the internal state i and its harmonic l'.
     jvs4 = jvs.reshape(m * nq, m, ns)
     jx = jnp.einsum("rki,iklb->rlb", jvs4, x)  # (M·nq, M, 2nq)
     kq = jvq - jx[:, :, :nq].reshape(m * nq, m * nq)
     kv = jvv - jx[:, :, nq:].reshape(m * nq, m * nq)
     kred = kq + omega * kv @ jnp.kron(b.D, jnp.eye(nq, dtype=cpl.dtype))
-    return dict(lu_s=lu_s, x=x, jvs=jvs4, kv=kv, lu=jax.scipy.linalg.lu_factor(kred), omega=omega)
+    lu = lu_factor(kred)
+    return dict(lu_s=lu_s, x=x, jvs=jvs4, kv=kv, lu=lu, omega=omega, sign=sign_s * _lu_sign(lu))
 
 
 def solve(fac, r: Float[Array, "M n"], b: Basis, structure: tuple[int, int]) -> Float[Array, "M n"]:
@@ -161,13 +221,13 @@ def solve(fac, r: Float[Array, "M n"], b: Basis, structure: tuple[int, int]) -> 
     nq, ns = structure
     if nq == 0:
         sig = fac["sig"]
-        return jax.scipy.linalg.lu_solve(fac["lu"], -(r / sig).ravel()).reshape(m, n) * sig
+        return lu_solve(fac["lu"], -(r / sig).ravel()).reshape(m, n) * sig
     omega = fac["omega"]
     rq, rv, rs = r[:, :nq], r[:, nq : 2 * nq], r[:, 2 * nq :]
-    zs = jax.vmap(jax.scipy.linalg.lu_solve)(fac["lu_s"], rs.T)  # (ns, M)
+    zs = jax.vmap(lu_solve)(fac["lu_s"], rs.T)  # (ns, M)
     rv_hat = rv.ravel() - jnp.einsum("rki,ik->r", fac["jvs"], zs)
     rhs = -rv_hat - omega * fac["kv"] @ rq.ravel()
-    dq = jax.scipy.linalg.lu_solve(fac["lu"], rhs).reshape(m, nq)
+    dq = lu_solve(fac["lu"], rhs).reshape(m, nq)
     dv = omega * (b.D @ dq + rq)
     dqv = jnp.concatenate([dq, dv], axis=1)  # (M, 2nq) as (l, b)
     ds = -(zs + jnp.einsum("iklb,lb->ik", fac["x"], dqv))  # (ns, M)

@@ -1,13 +1,31 @@
-"""Harmonic-balance steady states in the engine's sweeps (``method = "harmonic_balance"``)."""
+"""Harmonic-balance steady states in the engine's sweeps (``method = "harmonic_balance"``).
+
+Batches are two-pass, because under ``vmap`` a while loop costs its slowest lane: a hard point
+(retries, homotopies, more harmonics) would make every point of the batch pay for it.
+
+1. Every point once, with at most ``hb.first_pass_iterations`` Newton iterations and no retries
+   (``independent``), or as the warm-started chain with retries (``up`` / ``down``).
+2. The points that failed (not converged, or converged but over ``hb.defect_tol`` in their
+   period check) are gathered, unconverged ones first, and re-solved in chunks of 1/16 of the
+   batch (at most 256 lanes) in a while loop: with all retries and homotopies, and with
+   ``hb.refine`` at 2H harmonics and 2N samples, started from their first-pass coefficients
+   (zero-padded). A chunk costs its own slowest lane only; a grid with no failures pays for none.
+
+A second-pass result replaces the first unless it is worse (the first was converged and the
+second is not). A grid (:func:`hb_independent_grid`) is compacted as a whole, not per model.
+"""
 
 from __future__ import annotations
 
+import dataclasses
+
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 
 from ._harmonic_balance import HarmonicBalanceSettings, equilibrium_coeffs, harmonic_balance
 from ._model import Harmonic, SteadyStateModel
-from ._steady_state import STATUS_OK, SteadyState, SteadyStateSettings
+from ._steady_state import STATUS_HB_UNVERIFIED, STATUS_OK, SteadyState, SteadyStateSettings
 
 
 def hb_steady_state(
@@ -19,11 +37,115 @@ def hb_steady_state(
     continuing=False,
     hb: HarmonicBalanceSettings | None = None,
 ) -> SteadyState:
-    """:func:`harmonic_balance` from the static equilibrium in the SteadyState layout (the
-    ``independent`` sweep's solver; ``y0`` and ``continuing`` are not used: the balance starts
-    from the linear response, not from a state)."""
+    """:func:`harmonic_balance` from the static equilibrium in the SteadyState layout (one point;
+    ``y0`` and ``continuing`` are not used: the balance starts from the linear response)."""
     del y0, continuing
     return harmonic_balance(model, drive, settings, hb, aux).to_steady_state()
+
+
+def pad_harmonics(y: jax.Array, harmonics: int) -> jax.Array:
+    """State coefficients (2h+1, n) zero-padded to ``harmonics`` ≥ h: (2·harmonics+1, n)."""
+    h = (y.shape[0] - 1) // 2
+    out = jnp.zeros((2 * harmonics + 1, y.shape[1]), y.dtype).at[: h + 1].set(y[: h + 1])
+    return out.at[1 + harmonics : 1 + harmonics + h].set(y[1 + h :])
+
+
+def second_pass_settings(hb: HarmonicBalanceSettings) -> HarmonicBalanceSettings:
+    """The settings of the second pass (``hb`` with 2H, 2N if ``hb.refine``)."""
+    if not hb.refine:
+        return hb
+    return dataclasses.replace(hb, harmonics=2 * hb.harmonics, samples=2 * hb.samples)
+
+
+def _better(first: SteadyState, second: SteadyState) -> jax.Array:
+    """Per point: keep the second-pass result (unless it lost a converged first result)."""
+    first_conv = (first.status == STATUS_OK) | (first.status == STATUS_HB_UNVERIFIED)
+    second_conv = (second.status == STATUS_OK) | (second.status == STATUS_HB_UNVERIFIED)
+    return second_conv | ~first_conv
+
+
+def chunk_size(n: int) -> int:
+    """Lanes per second-pass chunk: 1/16 of the batch, 1 to 256."""
+    return max(1, min(256, n // 16, n))
+
+
+def redo_points(solve_one, args, starts, first: SteadyState, redo, chunk: int) -> SteadyState:
+    """Re-solve the lanes where ``redo`` holds, in compacted chunks of ``chunk`` lanes (module
+    docstring): ``solve_one(*lane_args, start)`` → SteadyState, ``args`` arrays with a leading lane
+    axis, ``starts`` the first-pass state coefficients. Unconverged lanes go first, so the slow
+    ones (homotopies) share chunks and the quick ones (converged at H, refined at 2H) too."""
+    n = redo.shape[0]
+    k = chunk
+    conv = (first.status == STATUS_OK) | (first.status == STATUS_HB_UNVERIFIED)
+    key = jnp.where(redo, jnp.where(conv, 1, 0), 2)
+    order = jnp.argsort(key, stable=True)
+    order = jnp.concatenate([order, jnp.zeros((-n) % k, order.dtype)])
+    count = jnp.sum(redo)
+
+    def body(c):
+        j, out = c
+        pos = j * k + jnp.arange(k)
+        sel = order[pos]
+        new = jax.vmap(solve_one)(*(a[sel] for a in args), starts[sel])
+        old = jax.tree.map(lambda x: x[sel], out)
+        use = (pos < count) & _better(old, new)
+
+        def put(o, nw, ol):
+            m = use.reshape((k,) + (1,) * (nw.ndim - 1))
+            return o.at[sel].set(jnp.where(m, nw, ol))
+
+        return j + 1, jax.tree.map(put, out, new, old)
+
+    _, out = jax.lax.while_loop(lambda c: c[0] * k < count, body, (jnp.asarray(0), first))
+    return out
+
+
+def _first_pass_settings(hb: HarmonicBalanceSettings) -> HarmonicBalanceSettings:
+    it = min(hb.max_iterations, hb.first_pass_iterations)
+    return dataclasses.replace(hb, retry=False, homotopy=0, max_iterations=it)
+
+
+def _second_solver(settings, hb):
+    """solve_one(model, accel, freq, start) of the second pass, in the SteadyState layout."""
+    hb2 = second_pass_settings(hb)
+
+    def one(model, aux, accel, f, y_s):
+        y_eq = equilibrium_coeffs(model.initial_state(aux), hb2.harmonics)
+        y_s = pad_harmonics(y_s, hb2.harmonics)
+        y_s = jnp.where(jnp.all(jnp.isfinite(y_s)), y_s, y_eq)
+        return harmonic_balance(model, Harmonic(f, accel), settings, hb2, aux, start=y_s).to_steady_state()
+
+    return one
+
+
+def hb_independent_grid(models, accels, freqs, settings, hb: HarmonicBalanceSettings | None = None):
+    """:func:`hb_independent` over a batch of models and levels, the second pass compacted over
+    the whole (batch × frequency) grid. Leaves have leading dims (batch, direction = 1, freq)."""
+    hb = HarmonicBalanceSettings() if hb is None else hb
+    hb1 = _first_pass_settings(hb)
+
+    def row(model, accel):
+        aux = model.prepare()
+
+        def point(f):
+            o = harmonic_balance(model, Harmonic(f, accel), settings, hb1, aux)
+            return o.to_steady_state(), o.state_coeffs
+
+        return jax.vmap(point)(freqs)
+
+    first, coeffs = jax.vmap(row)(models, accels)
+    b, nf = first.status.shape
+    flat = jax.tree.map(lambda x: x.reshape((b * nf,) + x.shape[2:]), (first, coeffs))
+    second = _second_solver(settings, hb)
+
+    def one(i, f, y_s):
+        model = jax.tree.map(lambda x: x[i // nf] if eqx.is_array(x) else x, models)
+        return second(model, model.prepare(), accels[i // nf], f, y_s)
+
+    lanes = jnp.arange(b * nf)
+    redo = flat[0].status != STATUS_OK
+    out = redo_points(one, (lanes, jnp.tile(freqs, b)), flat[1], flat[0], redo, chunk_size(b * nf))
+    return jax.tree.map(lambda x: x.reshape((b, 1, nf) + x.shape[1:]), out)
 
 
 def hb_sweep(
@@ -37,8 +159,9 @@ def hb_sweep(
 ) -> SteadyState:
     """Sweep over ``freqs`` in the given order, each orbit started from the previous one's state
     coefficients (a failed point restarts the next from the equilibrium). With ``hb.retry`` a start
-    that fails or lands on an unstable orbit (past a fold) is retried from the equilibrium and then
-    by the amplitude homotopy, which lands on a stable orbit as the physical sweep does.
+    that fails or lands on a saddle (past a fold) is retried from the equilibrium and then by the
+    homotopies, which land on a stable orbit as the physical sweep does. Points that converge but
+    fail their period check are re-solved afterwards at 2H (``hb.refine``) from their own orbit.
     ``report(i)``, if given, is called inside the trace at step i. Returns stacked SteadyStates."""
     hb = HarmonicBalanceSettings() if hb is None else hb
     y_const = equilibrium_coeffs(model.initial_state(aux), hb.harmonics)
@@ -48,8 +171,14 @@ def hb_sweep(
         if report is not None:
             report(i)
         orbit = harmonic_balance(model, Harmonic(f, accel), settings, hb, aux, start=y_start)
-        ok = (orbit.status == STATUS_OK) & orbit.converged
-        return jnp.where(ok, orbit.state_coeffs, y_const), orbit.to_steady_state()
+        nxt = jnp.where(orbit.converged, orbit.state_coeffs, y_const)
+        return nxt, (orbit.to_steady_state(), orbit.state_coeffs)
 
-    _, out = jax.lax.scan(step, y_const, (freqs, jnp.arange(freqs.shape[0])))
-    return out
+    _, (out, coeffs) = jax.lax.scan(step, y_const, (freqs, jnp.arange(freqs.shape[0])))
+    if not hb.refine:
+        return out
+    redo = out.status == STATUS_HB_UNVERIFIED
+    second = _second_solver(settings, hb)
+    return redo_points(
+        lambda f, y: second(model, aux, accel, f, y), (freqs,), coeffs, out, redo, chunk_size(redo.size)
+    )

@@ -17,6 +17,7 @@ class Status(enum.IntEnum):
     NONFINITE = 3  # the solve "succeeded" but produced NaN/inf
     STEP_COLLAPSE = 4  # continuation only: the arclength step fell below ds_min before the end
     HB_NOT_CONVERGED = 5  # harmonic balance: Newton reached max_iterations above tol
+    HB_UNVERIFIED = 6  # harmonic balance: converged, but its period check failed (truncation)
 
     @property
     def message(self) -> str:
@@ -30,6 +31,7 @@ _MESSAGES = {
     Status.NONFINITE: "non-finite state",
     Status.STEP_COLLAPSE: "step collapse",
     Status.HB_NOT_CONVERGED: "harmonic balance did not converge",
+    Status.HB_UNVERIFIED: "harmonic balance failed its period check",
 }
 
 # Codes of a single steady state (a branch may also end with STEP_COLLAPSE).
@@ -39,6 +41,7 @@ STEADY_STATE_STATUSES = (
     Status.SOLVER_FAILED,
     Status.NONFINITE,
     Status.HB_NOT_CONVERGED,
+    Status.HB_UNVERIFIED,
 )
 
 

@@ -103,6 +103,12 @@ def sweep(
     labels = direction_labels(direction)
     aux = model.prepare()
     if direction == "independent":
+        if method == "harmonic_balance":  # two-pass batch: a hard point costs its own chunk only
+            from ._hb_sweep import hb_independent_grid
+
+            one = jax.tree.map(lambda x: x[None] if eqx.is_array(x) else x, model)
+            out = hb_independent_grid(one, jnp.asarray(accel)[None], freqs, settings, hb)
+            return jax.tree.map(lambda x: x[0], out)
         y_eq = model.initial_state(aux)
         solve = _solver(method, hb)
         out = jax.vmap(lambda f: solve(model, Harmonic(f, accel), y_eq, settings, aux))(freqs)
@@ -140,4 +146,8 @@ def sweep_grid(
 
 @eqx.filter_jit
 def _sweep_grid(models, accels, freqs, settings, direction, token, method, hb) -> SteadyState:
+    if method == "harmonic_balance" and direction == "independent":  # compacted over the grid
+        from ._hb_sweep import hb_independent_grid
+
+        return hb_independent_grid(models, accels, freqs, settings, hb)
     return jax.vmap(lambda m, a: sweep(m, a, freqs, settings, direction, token, method, hb))(models, accels)

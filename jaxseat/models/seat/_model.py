@@ -298,6 +298,12 @@ class SeatOccupant(SeatGeometry, SeatElements, SeatLinearization, FoamContactMod
     def n_state(self) -> int:
         return 2 * self.n_q + self.seat.n_elements * self.foam.n_prony
 
+    def state_structure(self) -> tuple[int, int]:
+        """y = (q − q*, q̇, s): n_q coordinates (5, plus the head and the pivoting back where
+        present), their velocities, and the Prony states of every element, whose rates are
+        diagonal in s (harmonic balance eliminates them per state)."""
+        return (self.n_q, self.seat.n_elements * self.foam.n_prony)
+
     def initial_state(self, aux: Equilibrium) -> Float[Array, " n"]:
         return jnp.zeros(self.n_state()) + 0.0 * aux.q[0]
 
