@@ -184,7 +184,7 @@ def foam_block(args):
                 f"    period_defect on converged points: median {np.nanmedian(d[ok]):.1e}, "
                 f"max {np.nanmax(d[ok]):.1e}"
             )
-    if not args.quick:
+    if not args.quick and not args.no_memory:
         k = 10  # 10 models x 100 frequencies = 1000 points
         print(
             "  memory, 1000-point chunk: shooting "
@@ -211,7 +211,8 @@ def seat(args):
     for name, method in (("HB", "harmonic_balance"), ("transient", "transient")):
 
         def fn(a, method=method):
-            return jaxseat.sweep(mdl, a, fs, st, "up", method=method, hb=hb)[0]
+            out = jaxseat.sweep(mdl, a, fs, st, "up", method=method, hb=hb)
+            return jax.tree.map(lambda x: x[0], out)  # drop the direction axis
 
         o, t, t_first = timed(jax.jit(jax.vmap(fn)), levels)
         out[name] = (o, t)
@@ -266,6 +267,7 @@ def main():
     p.add_argument("--seat-freqs", type=int, default=0, help="frequencies per level (0: the 57 of 2-16 Hz)")
     p.add_argument("--seat-spots", type=int, default=10)
     p.add_argument("--no-block", action="store_true")
+    p.add_argument("--no-memory", action="store_true", help="skip the memory analysis (3 more compiles)")
     args = p.parse_args()
     if not args.no_block:
         foam_block(args)

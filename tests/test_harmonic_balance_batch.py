@@ -22,11 +22,12 @@ from jaxseat.engine._hb_linalg import _lu_sign, lu_factor, lu_solve
 G = 9.81
 
 
-@settings(max_examples=25, deadline=None)
-@given(n=st_.integers(1, 40), seed=st_.integers(0, 2**31 - 1), k=st_.integers(1, 3))
+@settings(max_examples=15, deadline=None)
+@given(n=st_.sampled_from([1, 5, 33]), seed=st_.integers(0, 2**31 - 1), k=st_.integers(1, 2))
 def test_lu_solves_and_gives_the_determinant_sign(n, seed, k):
     """The plain-JAX LU with partial pivoting solves A x = b to roundoff and its sign equals
-    numpy's sign det A (random dense matrices, also with a zero leading pivot)."""
+    numpy's sign det A (random dense matrices, also with a zero leading pivot; three sizes, as
+    every size compiles anew)."""
     rng = np.random.default_rng(seed)
     a = rng.normal(size=(n, n))
     if n > 1:

@@ -6,10 +6,13 @@ Batches are two-pass, because under ``vmap`` a while loop costs its slowest lane
 1. Every point once, with at most ``hb.first_pass_iterations`` Newton iterations and no retries
    (``independent``), or as the warm-started chain with retries (``up`` / ``down``).
 2. The points that failed (not converged, or converged but over ``hb.defect_tol`` in their
-   period check) are gathered, unconverged ones first, and re-solved in chunks of 1/16 of the
-   batch (at most 256 lanes) in a while loop: with all retries and homotopies, and with
-   ``hb.refine`` at 2H harmonics and 2N samples, started from their first-pass coefficients
-   (zero-padded). A chunk costs its own slowest lane only; a grid with no failures pays for none.
+   period check) are gathered, unconverged ones first, and re-solved in chunks in a while loop,
+   with ``hb.refine`` at 2H harmonics and 2N samples, started from their first-pass coefficients
+   (zero-padded): stage A quickly (the first pass's iteration limit, no retries; chunks of 1/16
+   of the batch, at most 256 lanes), then stage B only where A failed, with all retries and
+   homotopies (chunks of at most 64 lanes). A chunk costs its own slowest lane only; a grid with
+   no failures pays for none. Up/down sweeps use stage A for the points that failed their
+   period check (their retries are part of the chain).
 
 A second-pass result replaces the first unless it is worse (the first was converged and the
 second is not). A grid (:func:`hb_independent_grid`) is compacted as a whole, not per model.
@@ -64,9 +67,9 @@ def _better(first: SteadyState, second: SteadyState) -> jax.Array:
     return second_conv | ~first_conv
 
 
-def chunk_size(n: int) -> int:
-    """Lanes per second-pass chunk: 1/16 of the batch, 1 to 256."""
-    return max(1, min(256, n // 16, n))
+def chunk_size(n: int, most: int = 256) -> int:
+    """Lanes per second-pass chunk: 1/16 of the batch, 1 to ``most``."""
+    return max(1, min(most, n // 16, n))
 
 
 def redo_points(solve_one, args, starts, first: SteadyState, redo, chunk: int) -> SteadyState:
@@ -105,9 +108,13 @@ def _first_pass_settings(hb: HarmonicBalanceSettings) -> HarmonicBalanceSettings
     return dataclasses.replace(hb, retry=False, homotopy=0, max_iterations=it)
 
 
-def _second_solver(settings, hb):
-    """solve_one(model, accel, freq, start) of the second pass, in the SteadyState layout."""
+def _second_solver(settings, hb, quick: bool):
+    """solve_one(model, aux, accel, freq, start) of the second pass, in the SteadyState layout:
+    ``quick`` (stage A) without retries and with the first pass's iteration limit, else (stage
+    B) with all retries and homotopies."""
     hb2 = second_pass_settings(hb)
+    if quick:
+        hb2 = _first_pass_settings(hb2)
 
     def one(model, aux, accel, f, y_s):
         y_eq = equilibrium_coeffs(model.initial_state(aux), hb2.harmonics)
@@ -119,8 +126,9 @@ def _second_solver(settings, hb):
 
 
 def hb_independent_grid(models, accels, freqs, settings, hb: HarmonicBalanceSettings | None = None):
-    """:func:`hb_independent` over a batch of models and levels, the second pass compacted over
-    the whole (batch × frequency) grid. Leaves have leading dims (batch, direction = 1, freq)."""
+    """Independent two-pass sweep (module docstring) over a batch of models and levels, the second
+    pass compacted over the whole (batch × frequency) grid (``sweep`` uses it with a batch of
+    one). Leaves have leading dims (batch, direction = 1, freq)."""
     hb = HarmonicBalanceSettings() if hb is None else hb
     hb1 = _first_pass_settings(hb)
 
@@ -136,15 +144,19 @@ def hb_independent_grid(models, accels, freqs, settings, hb: HarmonicBalanceSett
     first, coeffs = jax.vmap(row)(models, accels)
     b, nf = first.status.shape
     flat = jax.tree.map(lambda x: x.reshape((b * nf,) + x.shape[2:]), (first, coeffs))
-    second = _second_solver(settings, hb)
+    quick, full = _second_solver(settings, hb, True), _second_solver(settings, hb, False)
 
-    def one(i, f, y_s):
-        model = jax.tree.map(lambda x: x[i // nf] if eqx.is_array(x) else x, models)
-        return second(model, model.prepare(), accels[i // nf], f, y_s)
+    def lane(solver):
+        def one(i, f, y_s):
+            model = jax.tree.map(lambda x: x[i // nf] if eqx.is_array(x) else x, models)
+            return solver(model, model.prepare(), accels[i // nf], f, y_s)
 
-    lanes = jnp.arange(b * nf)
-    redo = flat[0].status != STATUS_OK
-    out = redo_points(one, (lanes, jnp.tile(freqs, b)), flat[1], flat[0], redo, chunk_size(b * nf))
+        return one
+
+    args = (jnp.arange(b * nf), jnp.tile(freqs, b))
+    first = flat[0]
+    out = redo_points(lane(quick), args, flat[1], first, first.status != STATUS_OK, chunk_size(b * nf))
+    out = redo_points(lane(full), args, flat[1], out, out.status != STATUS_OK, chunk_size(b * nf, 64))
     return jax.tree.map(lambda x: x.reshape((b, 1, nf) + x.shape[1:]), out)
 
 
@@ -178,7 +190,7 @@ def hb_sweep(
     if not hb.refine:
         return out
     redo = out.status == STATUS_HB_UNVERIFIED
-    second = _second_solver(settings, hb)
+    second = _second_solver(settings, hb, True)
     return redo_points(
         lambda f, y: second(model, aux, accel, f, y), (freqs,), coeffs, out, redo, chunk_size(redo.size)
     )
