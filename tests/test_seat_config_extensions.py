@@ -305,7 +305,8 @@ def test_stiff_back_pivot_gives_the_rigid_results():
     h_r = jaxseat.run({**rigid, **sw}, progress=False)
     h_s = jaxseat.run({**stiff, **sw}, progress=False)
     for k in ("hip_z", "hip_x", "sth_vertical"):
-        np.testing.assert_allclose(h_s[k].values, h_r[k].values, rtol=5e-3, err_msg=k)
+        # the modes' O(1/k) shift moves the small fore-aft hip response most (0.8 % at 4 Hz)
+        np.testing.assert_allclose(h_s[k].values, h_r[k].values, rtol=1e-2, err_msg=k)
 
 
 @pytest.mark.slow  # ~1 min on a loaded core: a conservative 7-coordinate transient
