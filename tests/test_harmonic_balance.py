@@ -98,7 +98,7 @@ def test_harmonic_one_matches_shooting(visco, mass, level_g, freqs, h, n):
             from jaxseat.engine._hb_linalg import basis
 
             start = basis(h, n, ys.dtype).P @ ys
-        return harmonic_balance(model, drive, st, hb, aux, start=start)
+        return harmonic_balance(model, drive, st, hb, aux=aux, start=start)
 
     o = jax.jit(jax.vmap(from_shooting))(fs, sh.y0)
     assert np.all(np.asarray(o.status) == STATUS_OK)

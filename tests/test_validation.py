@@ -87,6 +87,10 @@ def _slips():
         ("shooting", lambda: jaxseat.shooting(block, drive, None, s, None, 5, 20)),
         ("steady_state", lambda: jaxseat.steady_state(block, drive, None, s, None, True)),
         ("run", lambda: jaxseat.run({"model": "foam_block"}, None, False)),
+        # the model's prepared aux and a start by position after the two settings
+        ("harmonic_balance", lambda: jaxseat.harmonic_balance(block, drive, s, None, None, None)),
+        # the progress flag by position after the data
+        ("fit", lambda: jaxseat.fit({"model": "foam_block"}, None, True)),
     ]
 
 

@@ -366,6 +366,7 @@ def harmonic_balance(
     drive: Harmonic,
     settings: SteadyStateSettings | None = None,
     hb: HarmonicBalanceSettings | None = None,
+    *,
     aux=None,
     start: Float[Array, "M n"] | None = None,
 ) -> HarmonicBalanceOrbit:

@@ -75,7 +75,7 @@ def hb_continuation(
     accel = jnp.asarray(accel, dt)
     tol = max(hb.tol, 100 * float(jnp.finfo(dt).eps))
 
-    first = harmonic_balance(model, Harmonic(jnp.asarray(f_start, dt), accel), settings, hb, aux)
+    first = harmonic_balance(model, Harmonic(jnp.asarray(f_start, dt), accel), settings, hb, aux=aux)
     y_first = first.state_coeffs
 
     def linearize(y, f):

@@ -43,7 +43,7 @@ def hb_steady_state(
     """:func:`harmonic_balance` from the static equilibrium in the SteadyState layout (one point;
     ``y0`` and ``continuing`` are not used: the balance starts from the linear response)."""
     del y0, continuing
-    return harmonic_balance(model, drive, settings, hb, aux).to_steady_state()
+    return harmonic_balance(model, drive, settings, hb, aux=aux).to_steady_state()
 
 
 def pad_harmonics(y: jax.Array, harmonics: int) -> jax.Array:
@@ -120,7 +120,9 @@ def _second_solver(settings, hb, quick: bool):
         y_eq = equilibrium_coeffs(model.initial_state(aux), hb2.harmonics)
         y_s = pad_harmonics(y_s, hb2.harmonics)
         y_s = jnp.where(jnp.all(jnp.isfinite(y_s)), y_s, y_eq)
-        return harmonic_balance(model, Harmonic(f, accel), settings, hb2, aux, start=y_s).to_steady_state()
+        return harmonic_balance(
+            model, Harmonic(f, accel), settings, hb2, aux=aux, start=y_s
+        ).to_steady_state()
 
     return one
 
@@ -136,7 +138,7 @@ def hb_independent_grid(models, accels, freqs, settings, hb: HarmonicBalanceSett
         aux = model.prepare()
 
         def point(f):
-            o = harmonic_balance(model, Harmonic(f, accel), settings, hb1, aux)
+            o = harmonic_balance(model, Harmonic(f, accel), settings, hb1, aux=aux)
             return o.to_steady_state(), o.state_coeffs
 
         return jax.vmap(point)(freqs)
@@ -182,7 +184,7 @@ def hb_sweep(
         f, i = xs
         if report is not None:
             report(i)
-        orbit = harmonic_balance(model, Harmonic(f, accel), settings, hb, aux, start=y_start)
+        orbit = harmonic_balance(model, Harmonic(f, accel), settings, hb, aux=aux, start=y_start)
         nxt = jnp.where(orbit.converged, orbit.state_coeffs, y_const)
         return nxt, (orbit.to_steady_state(), orbit.state_coeffs)
 

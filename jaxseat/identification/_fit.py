@@ -387,6 +387,7 @@ def simulate(config: str | Path | dict | RunSpec, data: dict | str | Path | None
 def fit(
     config: str | Path | dict | RunSpec,
     data: dict | str | Path | None = None,
+    *,
     progress: bool | None = None,
 ) -> FitResult:
     """Fit the ``[fit]`` parameters of a frequency-response config to data.
