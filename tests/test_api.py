@@ -178,7 +178,7 @@ def test_continuation_progress_object_sees_every_step_and_changes_nothing():
 
 
 def test_status_enumeration_carries_its_messages():
-    assert [int(s) for s in jaxseat.Status] == [0, 1, 2, 3, 4, 5]
+    assert [int(s) for s in jaxseat.Status] == [0, 1, 2, 3, 4, 5, 6]
     assert jaxseat.Status(1).message == "max_steps reached" and jaxseat.Status.STEP_COLLAPSE == 4
     assert jaxseat.STATUS_MEANINGS == {
         0: "ok",
@@ -186,4 +186,5 @@ def test_status_enumeration_carries_its_messages():
         2: "solver failure",
         3: "non-finite state",
         5: "harmonic balance did not converge",
+        6: "harmonic balance failed its period check",
     }

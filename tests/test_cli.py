@@ -230,7 +230,7 @@ def _figure_of(monkeypatch, module, ds):
 
 def test_ride_and_transient_figures_have_no_empty_panel(monkeypatch):
     """plot_result on a ride and on a seat transient: every panel draws data, with units."""
-    from jaxseat.plots import _ride, _transient
+    from jaxseat.plots import _ride_result, _transient
 
     t = np.linspace(0.0, 2.0, 401)
     rng = np.random.default_rng(0)
@@ -245,7 +245,7 @@ def test_ride_and_transient_figures_have_no_empty_panel(monkeypatch):
         coords={"seed": [0, 1], "time": t, "signal": ["floor_accel_z", "seat_accel_z"]},
         attrs={"analysis": "ride", "model": "foam_block"},
     )
-    fig = _figure_of(monkeypatch, _ride, ride)
+    fig = _figure_of(monkeypatch, _ride_result, ride)
     assert len(fig.get_axes()) == 3 and all(ax.lines for ax in fig.get_axes())
     assert "m/s^2" in fig.get_axes()[0].get_ylabel()
     wiggle = 1e-3 * np.sin(2 * np.pi * 5 * t)

@@ -73,7 +73,9 @@ def test_small_amplitude_matches_the_closed_form_linear_response():
     [
         pytest.param(False, 2.5, 0.05, [2.0, 3.3, 5.5], 8, 64, marks=pytest.mark.slow),  # ~15 s
         (True, 2.5, 0.2, [2.5, 3.2, 4.5], 8, 64),
-        (False, 1.0, 0.5, [4.0, 4.5], 32, 256),  # lift-off: 5 % and 40 % of the period
+        # lift-off: 5 % and 40 % of the period; ~20 s (H = 32), with the slow tests for the default
+        # suite's time (the viscoelastic case above and the batch tests cover the default path)
+        pytest.param(False, 1.0, 0.5, [4.0, 4.5], 32, 256, marks=pytest.mark.slow),
     ],
 )
 def test_harmonic_one_matches_shooting(visco, mass, level_g, freqs, h, n):

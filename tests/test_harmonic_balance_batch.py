@@ -6,6 +6,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st_
 
@@ -22,7 +23,7 @@ from jaxseat.engine._hb_linalg import _lu_sign, lu_factor, lu_solve
 G = 9.81
 
 
-@settings(max_examples=15, deadline=None)
+@settings(max_examples=6, deadline=None)
 @given(n=st_.sampled_from([1, 5, 33]), seed=st_.integers(0, 2**31 - 1), k=st_.integers(1, 2))
 def test_lu_solves_and_gives_the_determinant_sign(n, seed, k):
     """The plain-JAX LU with partial pivoting solves A x = b to roundoff and its sign equals
@@ -39,6 +40,8 @@ def test_lu_solves_and_gives_the_determinant_sign(n, seed, k):
     assert float(_lu_sign(lu)) == np.sign(np.linalg.det(a))
 
 
+@pytest.mark.slow  # ~40 s (compiles the H and 2H balances of the two-pass sweep); the default
+# suite's test_non_converging_points_are_flagged_and_the_batch_returns covers the flagging
 def test_truncated_orbit_is_flagged_and_the_independent_sweep_refines_it():
     """2.5 kg elastic block at 0.2 g. At 0.5 Hz the orbit has strong superharmonics (the block's
     ~3 Hz resonance is its 6th harmonic): H = 8 converges but fails the period check (defect

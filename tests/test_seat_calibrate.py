@@ -101,6 +101,7 @@ def test_located_peaks_of_default_seat_agree_with_linear_modes(default_seat):
     np.testing.assert_allclose(np.asarray(aux["mode_hz"]), fn, atol=1e-3)
 
 
+@pytest.mark.slow  # ~25 s (three seat sweeps); test_calibrate_seat_runs_on_the_driver covers the driver
 @pytest.mark.skipif(not CALIBRATED.exists(), reason="run experiments/calibrate_seat.py first")
 def test_calibrated_config_is_stable_plausible_and_on_target(default_seat):
     """The calibrated TOML loads, its equilibrium (``jaxseat.run``, analysis "equilibrium") is

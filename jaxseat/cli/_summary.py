@@ -22,6 +22,10 @@ ADVICE = {
     "solver_failure": "lower the excitation level or loosen steady_state.rtol; check the foam strains",
     "non-finite_state": "the state left the model's range (foam strain far beyond strain_max); "
     "lower the level",
+    "harmonic_balance_did_not_converge": "raise harmonic_balance.max_iterations or "
+    "harmonic_balance.harmonics, or solve these points with sweep.method = 'shooting'",
+    "harmonic_balance_failed_its_period_check": "the orbit is richer than the harmonics kept: raise "
+    "harmonic_balance.harmonics (samples > 2 x harmonics), or check with sweep.method = 'shooting'",
     # results without a per-point status: equilibria and modes (a Newton solve per grid point)
     "equilibrium_not_found": "no stable, plausible equilibrium there (NaN values): the seat's equilibrium "
     "branch folds within about 1 cm of foam thickness or profile depth; narrow or refine the grid "
