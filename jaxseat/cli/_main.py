@@ -137,7 +137,8 @@ def main(argv: list[str] | None = None) -> int:
     p_rep.add_argument(
         "--with-fits",
         action="store_true",
-        help="also run the identification experiments (foam-block damping fit, seat calibration)",
+        help="also run the experiments: foam-block damping fit, seat calibration, posture and occupant "
+        "study, seat design by gradient",
     )
     p_rep.set_defaults(func=_cmd_reproduce)
     p_fit = sub.add_parser("fit", help="fit model parameters to frequency-response data ([fit] table)")
