@@ -24,7 +24,6 @@ import json
 import time
 from pathlib import Path
 
-import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -37,10 +36,10 @@ from ..models.seat import (
     Seat,
     SeatOccupant,
     check_equilibrium,
-    elastic_variant,
     initial_posture,
     linear_modes,
     linear_response,
+    settle,
 )
 from ..plots import plot_posture_study
 from ._common import logger, rounded
@@ -53,7 +52,6 @@ STATUS = {0: "ok", 1: "not converged", 2: "unstable", 3: "implausible"}
 NEWTON_STEPS = 30  # like seat_equilibrium
 CONVERGED = 1e-9  # N, N m: the residual of a converged equilibrium (seat_equilibrium's tolerance)
 MAX_MODES = 6
-SETTLE_RATE = 15.0  # 1/s, extra mass-proportional damping of the settling (the model's value)
 SETTLE_SECONDS = 4.0  # s of settling from the generic posture (the model's settle)
 DESCENT_STEPS = 60
 MAX_STEP = (0.01, 0.05)  # m, rad: the largest move of a coordinate in one descent step
@@ -139,36 +137,10 @@ def _lane_models(variant: str, grid: PostureGrid, back_deg: float, lanes=None):
 
 # --- equilibria ----------------------------------------------------------------------------
 def _settle(model: SeatOccupant, q0, seconds):
-    """Damped settling under gravity from rest at q0 for ``seconds`` (as in the model's
-    ``settle``: elastic foam, no friction, extra damping −κ·M·q̇, κ = 15 1/s), at the looser
-    tolerances that a start for Newton needs; non-finite where the integration fails."""
-    m = elastic_variant(model)
-    nq = m.n_q
-
-    def rhs(t, y, args):
-        q, qd = y[:nq], y[nq:]
-        qdd, _, _, kin = m.accelerations(q, qd, jnp.zeros((m.seat.n_elements, m.foam.n_prony)), 0.0)
-        mass, bvec = kin["M"], kin["Jphi"][0]
-        top = jnp.concatenate([mass, -bvec[:, None]], axis=1)
-        bot = jnp.concatenate([bvec, jnp.zeros(1)])[None]
-        rhs_x = jnp.concatenate([-SETTLE_RATE * mass @ qd, jnp.zeros(1)])
-        extra = jnp.linalg.solve(jnp.concatenate([top, bot]), rhs_x)
-        return jnp.concatenate([qd, qdd + extra[:nq]])
-
-    sol = diffrax.diffeqsolve(
-        diffrax.ODETerm(rhs),
-        diffrax.Tsit5(),
-        0.0,
-        seconds,
-        1e-3,
-        jnp.concatenate([q0, jnp.zeros(nq)]),
-        stepsize_controller=diffrax.PIDController(rtol=1e-5, atol=1e-7),
-        max_steps=20_000,
-        throw=False,
-    )
-    q = sol.ys[-1, :nq]
-    ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(q))
-    return jnp.where(ok, q, jnp.nan)
+    """The model's damped settling (:func:`~jaxseat.models.seat.settle`) from rest at q0 for
+    ``seconds``, at the looser tolerances that a start for Newton needs; non-finite where the
+    integration fails."""
+    return settle(model, q0, seconds, rtol=1e-5, atol=1e-7, max_steps=20_000)
 
 
 @eqx.filter_jit

@@ -122,11 +122,20 @@ def elastic_variant(model: SeatOccupant) -> SeatOccupant:
 
 
 @eqx.filter_jit
-def settle(model: SeatOccupant, q0: Float[Array, " 5"], seconds: float = SETTLE_SECONDS) -> Array:
+def settle(
+    model: SeatOccupant,
+    q0: Float[Array, " n_q"],
+    seconds: float = SETTLE_SECONDS,
+    *,
+    rtol: float = 1e-7,
+    atol: float = 1e-9,
+    max_steps: int = 100_000,
+) -> Array:
     """Damped settling under gravity from rest at q0 (m, rad); returns the final q.
 
     Elastic foam, no friction, and an extra damping force −κ·M(q)·q̇ (κ = SETTLE_RATE).
     Non-finite where the integration fails (e.g. the foot leaves the floor pan's valid branch).
+    ``rtol``/``atol`` (m, rad) and ``max_steps``: the integrator's (a start for Newton needs less).
     """
     m = elastic_variant(model)
     nq = m.n_q
@@ -151,8 +160,8 @@ def settle(model: SeatOccupant, q0: Float[Array, " 5"], seconds: float = SETTLE_
         seconds,
         1e-3,
         jnp.concatenate([q0, jnp.zeros(nq)]),
-        stepsize_controller=diffrax.PIDController(rtol=1e-7, atol=1e-9),
-        max_steps=100_000,
+        stepsize_controller=diffrax.PIDController(rtol=rtol, atol=atol),
+        max_steps=max_steps,
         throw=False,
     )
     q = sol.ys[-1, :nq]
