@@ -73,6 +73,7 @@ def test_folds_sit_at_the_jumps_of_up_and_down_sweeps(tmp_path):
     assert np.max(np.abs(up - down)[outside] / up[outside]) < 1e-4
 
 
+@pytest.mark.slow  # ~15 s; default: test_third_model's continuation against the linear FRF
 def test_small_amplitude_branch_is_the_linear_frf():
     """At 1e-4 g the elastic block is linear: along the branch |X_1| = m a / |k − m ω² + i c ω|
     with k = A σ_e'(ε₀)/H (measured within 2.4e-6; asserted 1e-3), f rises monotonically (no

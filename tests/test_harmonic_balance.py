@@ -269,6 +269,7 @@ F32_SCRIPT = textwrap.dedent(
 )
 
 
+@pytest.mark.slow  # ~20 s; default: tests/test_float32.py covers float32
 def test_float32_close_to_float64():
     """float32 harmonic balance vs float64 on the foam block. In float32 the balance's residual
     stalls at 1e-4–5e-4 relative (the degree-9 foam polynomial loses 3–4 digits to cancellation),

@@ -140,6 +140,7 @@ def test_modes_two_methods_agree_and_match_target(seated):
         assert shapes.shape == (5, 4)
 
 
+@pytest.mark.slow  # ~45 s; default: test_seat_scipy's driven trajectory and the calibration's FRF pieces
 def test_small_amplitude_frf_equals_linear_closed_form(seated):
     """At 0.0005 g the engine's harmonic-1 hip response equals the linearized complex FRF
     (Prony terms as the complex modulus, dampers, constraint tangent space)."""

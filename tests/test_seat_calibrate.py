@@ -130,6 +130,7 @@ def test_calibrated_config_is_stable_plausible_and_on_target(default_seat):
         assert abs(f - target) <= abs(res) + 1e-3
 
 
+@pytest.mark.slow  # ~30 s; default: test_frf_pieces_equal_linear_response (the objective's pieces)
 def test_calibrate_seat_runs_on_the_driver():
     """Two starts, a few Adam and L-BFGS steps on the two parameters above (the compiled objective
     is shared with the tests above): the loss falls, the fit re-verifies as stable and plausible,
