@@ -34,6 +34,8 @@ def _cli(*args):
     return [sys.executable, "-m", "jaxseat", *args]
 
 
+@pytest.mark.slow  # ~30 s (two CLI processes and an in-process run); default:
+# test_api's test_interrupted_run_keeps_finished_chunks_and_resumes covers resuming from chunks
 def test_sigkill_then_resume_equals_uninterrupted_run(tmp_path):
     cfg = tmp_path / "grid.toml"
     cfg.write_text(CONFIG)
