@@ -22,7 +22,7 @@ from matplotlib.collections import LineCollection  # noqa: E402
 
 import jaxseat as js  # noqa: E402
 from jaxseat import plots  # noqa: E402
-from jaxseat.reproduce._seat import element_end_points  # noqa: E402
+from jaxseat.setups._seat_results import element_end_points as _element_ends  # noqa: E402
 
 Q_EQ = (0.1153, 0.1210, math.radians(110.41), math.radians(7.80), math.radians(-31.90))  # seat frame
 
@@ -90,6 +90,12 @@ def test_response_panels_writes_png(tmp_path):
     panels = [("(a)", ds, 3.0), ("(b)", ds, None), ("(c)", ds, 2.9)]
     out = plots.plot_response_panels(panels, tmp_path / "fig.png", "title", ncols=2)
     assert out.stat().st_size > 10_000
+
+
+def element_end_points(model, q):
+    """(body-side, base-side) end points (n_element, 2) of the foam elements at ``q`` (m)."""
+    ends = _element_ends(model, q)
+    return ends[:, :2], ends[:, 2:]
 
 
 @pytest.fixture(scope="module")

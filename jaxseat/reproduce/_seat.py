@@ -23,13 +23,11 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-import jax.numpy as jnp
 import numpy as np
 import xarray as xr
 
 from .. import plots
 from ..analyses import find_peaks, run
-from ..models import SeatOccupant
 from ._common import logger, rounded, write_dataset
 
 SEAT_LEVELS = (0.02, 0.05, 0.1)  # g, Fig. 12 (Fig. 10 and 11 at the first)
@@ -159,41 +157,6 @@ def measure_seat_response(fr: xr.Dataset, modes_hz) -> dict:
     return out
 
 
-def element_end_points(model: SeatOccupant, q) -> tuple[jnp.ndarray, jnp.ndarray]:
-    """Body-side (skin) and base-side (support line) end points (m, shape (14, 2), x and z) of the
-    seat's foam elements at the coordinates ``q``, bottom elements first."""
-    body = model.body_points(q)
-    n_back = jnp.stack([jnp.sin(q[2]), -jnp.cos(q[2])])  # torso normal, forward
-    n_bottom = jnp.stack([-jnp.sin(q[3]), jnp.cos(q[3])])  # femur normal, up
-    nb = model.seat.n_bottom
-    normals = jnp.concatenate([jnp.tile(n_bottom, (nb, 1)), jnp.tile(n_back, (body.shape[0] - nb, 1))])
-    return body, body - model.element_lengths(q)[:, None] * normals
-
-
-def _with_element_points(eq: xr.Dataset) -> xr.Dataset:
-    """``eq`` with the element end points the posture figure draws (``element_body_x`` …), for
-    equilibrium Datasets that do not carry them yet: computed from the default SeatOccupant, the
-    model of :func:`equilibrium_config`, and dropped if its strains disagree with ``eq``'s."""
-    if "element_body_x" in eq:
-        return eq
-    q = jnp.asarray(eq["q"].values)
-    model = SeatOccupant()
-    strains = np.concatenate([eq["strain_bottom"].values, eq["strain_back"].values])
-    if not np.allclose(np.asarray(model.element_strains(q)), strains, rtol=1e-9, atol=1e-12):
-        return eq
-    body, base = (np.asarray(x) for x in element_end_points(model, q))
-    labels = [f"bottom{x}" for x in eq["element_bottom"].values] + [
-        f"back{x}" for x in eq["element_back"].values
-    ]
-    unit = {"units": "m"}
-    return eq.assign(
-        element_body_x=xr.DataArray(body[:, 0], dims="element", attrs=unit),
-        element_body_z=xr.DataArray(body[:, 1], dims="element", attrs=unit),
-        element_base_x=xr.DataArray(base[:, 0], dims="element", attrs=unit),
-        element_base_z=xr.DataArray(base[:, 1], dims="element", attrs=unit),
-    ).assign_coords(element=labels)
-
-
 def _fig11_freqs(fig10: dict) -> list[float]:
     fs = sorted({p["freq_hz"] for v in ("hip_z", "hip_x") for p in fig10[v]["peaks_h1"]})
     return fs
@@ -213,7 +176,7 @@ def reproduce_seat(outdir: Path, progress: bool = True) -> dict:
     t0 = time.perf_counter()
     eq = run(equilibrium_config(), progress=False)
     write_dataset(eq, outdir / "seat_posture", "static equilibrium of the default seat-occupant model")
-    plots.plot_posture(_with_element_points(eq), outdir / "seat_posture.png")
+    plots.plot_posture(eq, outdir / "seat_posture.png")
     summary["equilibrium"] = measure_equilibrium(eq)
     walls["equilibrium"] = rounded(time.perf_counter() - t0)
     log("seat_posture.png  static equilibrium", t0)
