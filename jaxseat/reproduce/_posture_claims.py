@@ -117,6 +117,12 @@ def _support_claim(ds: xr.Dataset) -> dict:
         "apparent mass (Rakheja et al., cited by the paper); tested as more back support (back foam "
         "area scaled), headless mannequin, rigid back",
         "per_back_angle": per_angle,
+    } | _verdict(verdicts)
+
+
+def _verdict(verdicts: list[bool]) -> dict:
+    """A claim is reproduced where every comparison that could be made agrees (and one could)."""
+    return {
         "reproduced": bool(verdicts) and all(verdicts),
         "reproduced_at": sum(verdicts),
         "of": len(verdicts),
@@ -148,10 +154,7 @@ def _pivot_claim(ds: xr.Dataset) -> dict:
         "claim": "a flexible (pivoting) seat back lowers the resonance frequencies "
         "(the paper's conclusion (b))",
         "comparisons": rows,
-        "reproduced": bool(verdicts) and all(verdicts),
-        "reproduced_at": sum(verdicts),
-        "of": len(verdicts),
-    }
+    } | _verdict(verdicts)
 
 
 def _trend(ds: xr.Dataset) -> dict:
