@@ -102,14 +102,15 @@ def sweep(
     """
     settings = SteadyStateSettings() if settings is None else settings
     labels = direction_labels(direction)
+    if direction == "independent" and method == "harmonic_balance":
+        # two-pass batch (a hard point costs its own chunk only); it prepares the model itself
+        from ._hb_sweep import hb_independent_grid
+
+        one = jax.tree.map(lambda x: x[None] if eqx.is_array(x) else x, model)
+        out = hb_independent_grid(one, jnp.asarray(accel)[None], freqs, settings, hb)
+        return jax.tree.map(lambda x: x[0], out)
     aux = model.prepare()
     if direction == "independent":
-        if method == "harmonic_balance":  # two-pass batch: a hard point costs its own chunk only
-            from ._hb_sweep import hb_independent_grid
-
-            one = jax.tree.map(lambda x: x[None] if eqx.is_array(x) else x, model)
-            out = hb_independent_grid(one, jnp.asarray(accel)[None], freqs, settings, hb)
-            return jax.tree.map(lambda x: x[0], out)
         y_eq = model.initial_state(aux)
         solve = _solver(method, hb)
         out = jax.vmap(lambda f: solve(model, Harmonic(f, accel), y_eq, settings, aux))(freqs)
