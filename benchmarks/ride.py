@@ -8,7 +8,8 @@ Workloads (default seat, ``analysis.kind = "ride"``, EM6 floor PSD, integrator r
    the first call (compile included) and of a second identical call (compiled);
 2. 32 seeds in one vmapped call (``--seeds``) at the same record length: wall time, per seed;
 3. the spectral shortcut's SEAT (``jaxseat.analyses.linear_seat_value``, 0.05-60 Hz in 0.05 Hz
-   bins) once compiled: best of ``--repeats`` calls, and the compile time.
+   bins) once compiled, by a solve per frequency (the baseline) and by the modal form: best of
+   ``--repeats`` calls, the compile time, the speed ratio and the SEATs' difference.
 
 Usage: python benchmarks/ride.py [--duration 60] [--fs 1000] [--seeds 32] [--skip-rides]
 """
@@ -69,11 +70,22 @@ def main():
     base = eqx.tree_at(lambda m: m.q_guess, base, jax.numpy.asarray(settle_equilibrium(base).q))
     f = np.arange(1, 1201) * 0.05
     psd = input_spectrum("EM6", f)
-    fn = eqx.filter_jit(linear_seat_value)
-    seat, t_c = timed(lambda: float(fn(base, f, psd, 1)))
-    best = min(timed(lambda: jax.block_until_ready(fn(base, f, psd, 1)))[1] for _ in range(args.repeats))
+    seats = {}
+    for method in ("solve", "modal"):  # the baseline first, in the same process
+        fn = eqx.filter_jit(lambda m, ff, pp, meth=method: linear_seat_value(m, ff, pp, 1, method=meth))
+        seat, t_c = timed(lambda fn=fn: float(fn(base, f, psd)))
+        best = min(
+            timed(lambda fn=fn: jax.block_until_ready(fn(base, f, psd)))[1] for _ in range(args.repeats)
+        )
+        seats[method] = (seat, best)
+        print(
+            f"spectral shortcut SEAT (EM6, {method}) {seat:.10f}: compile+first {t_c:.2f} s, "
+            f"compiled {1e3 * best:.2f} ms",
+            flush=True,
+        )
     print(
-        f"spectral shortcut SEAT (EM6) {seat:.4f}: compile+first {t_c:.2f} s, compiled {1e3 * best:.2f} ms",
+        f"modal vs solve: {seats['solve'][1] / seats['modal'][1]:.1f}x faster, SEAT differs by "
+        f"{abs(seats['modal'][0] - seats['solve'][0]) / seats['solve'][0]:.1e} (relative)",
         flush=True,
     )
     if args.skip_rides:

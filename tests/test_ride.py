@@ -13,6 +13,7 @@ import xarray as xr
 import jaxseat
 from jaxseat.analyses import linear_seat_value, transmissibility
 from jaxseat.analyses._ride import RideOptions, ride_one
+from jaxseat.comfort import input_spectrum
 from jaxseat.engine import Harmonic, SteadyStateSettings, steady_state
 from jaxseat.foam import tangent_modulus
 from jaxseat.io import write_signal_csv
@@ -46,8 +47,25 @@ def test_linear_transmissibility_of_the_elastic_block_is_the_closed_form():
     f = np.array([0.0, 0.5, 3.0, 6.0, 20.0])
     s = 2j * np.pi * f
     closed = (10.0 * s + k) / (2.5 * s**2 + 10.0 * s + k)
-    got = np.asarray(eqx.filter_jit(transmissibility)(model, f, (0,), jnp.asarray([1.0])))[0]
-    np.testing.assert_allclose(got, closed, rtol=1e-9)
+    for method in ("solve", "modal"):
+        got = np.asarray(transmissibility(model, f, (0,), jnp.asarray([1.0]), method=method))[0]
+        np.testing.assert_allclose(got, closed, rtol=1e-9, err_msg=method)
+
+
+def test_modal_shortcut_equals_the_solve_for_the_viscoelastic_block():
+    # the Prony states make A non-symmetric with a cluster of slow real eigenvalues
+    model = FoamBlock(mass=2.5, damping=10.0, viscoelastic=1.0)
+    f = np.arange(0, 1201) * 0.05
+    t_solve, t_modal = (
+        np.asarray(transmissibility(model, f, (0,), jnp.asarray([1.0]), method=m))[0]
+        for m in ("solve", "modal")
+    )
+    np.testing.assert_allclose(t_modal, t_solve, rtol=1e-9, atol=1e-12)
+    psd = input_spectrum("EM6", f)
+    seats = [float(linear_seat_value(model, f, psd, 0, method=m)) for m in ("solve", "modal")]
+    assert abs(seats[0] - seats[1]) < 1e-10 * seats[0] and seats[0] > 1.0
+    with pytest.raises(ValueError, match="'solve' or 'modal'"):
+        transmissibility(model, f, (0,), jnp.asarray([1.0]), method="eig")
 
 
 @pytest.fixture(scope="module")
@@ -86,8 +104,6 @@ def test_spectral_shortcut_agrees_with_the_time_domain(em6_ride):
     np.testing.assert_allclose(ds.SEAT, ds.SEAT_linear, rtol=0.02)
     # and with the PSD-only shortcut (no record at all)
     f = np.linspace(0.0, 100.0, 6001)
-    from jaxseat.comfort import input_spectrum
-
     seat = float(eqx.filter_jit(linear_seat_value)(FoamBlock(mass=2.5), f, input_spectrum("EM6", f), 0))
     np.testing.assert_allclose(ds.SEAT_linear, seat, rtol=0.01)
 

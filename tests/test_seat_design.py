@@ -15,6 +15,7 @@ from jaxseat.models import FoamBlock
 from jaxseat.reproduce._seat_design import (
     H_TOLERANCE,
     PENALTY_MARGIN,
+    STABILITY_MARGIN,
     STRAIN_LIMIT,
     central_differences,
     input_psd,
@@ -57,21 +58,27 @@ def test_design_jacobian_of_a_foam_block_matches_central_differences():
 
 @pytest.mark.parametrize("dz_mm", [0.0, 9.0, 9.8, -12.0])
 @pytest.mark.parametrize("strain", [0.5, 0.7])
-def test_penalty_gradient_is_its_derivative(dz_mm, strain):
+@pytest.mark.parametrize("alpha", [-0.1, -0.01, 6.96])
+def test_penalty_gradient_is_its_derivative(dz_mm, strain, alpha):
     zeta0 = 0.12
-    jac = np.array([[0.3, -1.0, 2.0], [1e-3, 2e-3, -5e-4], [0.01, 0.02, 0.03]])
+    # rows of seat_quantities: SEAT, zeta, strain, residual (no gradient), largest Re eigenvalue
+    jac = np.array(
+        [[0.3, -1.0, 2.0], [1e-3, 2e-3, -5e-4], [0.01, 0.02, 0.03], [0.0, 0.0, 0.0], [0.05, -0.2, 0.01]]
+    )
+    y0 = np.array([2.0, zeta0 + 1e-3 * dz_mm, strain, 1e-9, alpha])
 
-    def value(theta):  # a linear map theta -> (SEAT, zeta, strain) with Jacobian jac
-        y = np.array([2.0, zeta0 + 1e-3 * dz_mm, strain]) + jac @ (theta - 1.0)
+    def value(theta):  # a linear map theta -> the rows, with Jacobian jac
+        y = y0 + jac @ (theta - 1.0)
         return float(penalized(jnp.asarray(y), jnp.asarray(jac), zeta0)[0])
 
-    y = jnp.asarray([2.0, zeta0 + 1e-3 * dz_mm, strain])
-    v, g = penalized(y, jnp.asarray(jac), zeta0)
+    v, g = penalized(jnp.asarray(y0), jnp.asarray(jac), zeta0)
     fd = central_differences(value, np.ones(3), rel_step=1e-7)
     np.testing.assert_allclose(np.asarray(g), fd, rtol=1e-5, atol=1e-8)
-    inside = abs(dz_mm) * 1e-3 <= PENALTY_MARGIN and strain <= STRAIN_LIMIT
+    inside = abs(dz_mm) * 1e-3 <= PENALTY_MARGIN and strain <= STRAIN_LIMIT and alpha <= -STABILITY_MARGIN
     assert (float(v) == 2.0) == inside
     assert PENALTY_MARGIN < H_TOLERANCE
+    if alpha > 0:  # an unstable equilibrium costs more than any SEAT the shortcut can give
+        assert float(v) > 1e4
 
 
 def test_road_input_psd_integrates_to_the_synthesized_road_variance():
@@ -102,4 +109,5 @@ def test_seat_design_jacobian_matches_central_differences():
     f = np.arange(1, 301) * 0.1
     gc = gradient_check(base, theta_default(), q0, input_psd("EM6", f), f_hz=f)
     assert gc["rel_error_seat"] < 1e-5 and gc["rel_error_zeta"] < 1e-5
+    assert gc["rel_error_max_real_eigenvalue"] < 1e-4  # the stability constraint's derivative
     assert gc["grad_zeta"][0] > 0  # thicker cushion foam: the H-point rides higher

@@ -53,20 +53,34 @@ def transmissibility(
     picks: tuple[int, ...],
     relative: Float[ArrayLike, " k"],
     aux=None,
+    method: str = "solve",
 ) -> Complex[Array, "k F"]:
     """Absolute-acceleration transmissibility ``T(f)`` (1) of the outputs ``picks`` from the floor's
-    vertical acceleration, about the static equilibrium; ``relative`` adds 1 per output (0/1)."""
+    vertical acceleration, about the static equilibrium; ``relative`` adds 1 per output (0/1).
+
+    ``method="solve"`` solves ``(sI − A) x = B`` at every frequency (differentiable in both modes);
+    ``"modal"`` diagonalizes ``A`` once, ``T = s² Σⱼ (C vⱼ)(wⱼ B) / (s − λⱼ) + r``, and costs one
+    eigendecomposition plus ``O(n)`` per frequency (its derivative needs distinct eigenvalues: use
+    it to evaluate, not to differentiate)."""
+    if method not in ("solve", "modal"):
+        raise ValueError(f"transmissibility: method {method!r}, use 'solve' or 'modal'")
     a_mat, b_vec, c_mat = linearization(model, picks, aux)
-    eye = jnp.eye(a_mat.shape[0], dtype=complex)
-
     rel = jnp.asarray(relative, dtype=float)
+    f = jnp.asarray(f_hz, dtype=float)
+    s = 2j * jnp.pi * jnp.where(f > 0, f, 1.0)  # at 0 Hz (singular A: inert states) T = r
+    if method == "modal":
+        lam, vec = jnp.linalg.eig(a_mat)
+        left = c_mat.astype(complex) @ vec  # (k, n)
+        right = jnp.linalg.solve(vec, b_vec.astype(complex))  # (n,)
+        t = (s**2)[None] * ((left * right[None]) @ (1.0 / (s[None] - lam[:, None])))
+    else:
+        eye = jnp.eye(a_mat.shape[0], dtype=complex)
 
-    def one(f):
-        s = 2j * jnp.pi * jnp.where(f > 0, f, 1.0)  # at 0 Hz (singular A: inert states) T = r
-        x = jnp.linalg.solve(s * eye - a_mat, b_vec.astype(complex))
-        return jnp.where(f > 0, s**2 * (c_mat @ x) + rel, rel + 0j)
+        def one(sk):
+            return sk**2 * (c_mat @ jnp.linalg.solve(sk * eye - a_mat, b_vec.astype(complex)))
 
-    return jax.vmap(one)(jnp.asarray(f_hz, dtype=float)).T
+        t = jax.vmap(one)(s).T
+    return jnp.where(f[None] > 0, t + rel[:, None], rel[:, None] + 0j)
 
 
 def linear_seat_value(
@@ -77,10 +91,12 @@ def linear_seat_value(
     relative: float = 1.0,
     name: str = "Wk",
     aux=None,
+    method: str = "solve",
 ) -> Float[Array, ""]:
     """SEAT (1) of output ``pick`` under a floor PSD ``psd(f_hz)`` ((m/s²)²/Hz on a uniform grid),
-    from the linearized transmissibility: differentiable with respect to the model's fields."""
-    t = transmissibility(model, f_hz, (pick,), jnp.asarray([relative]), aux)[0]
+    from the linearized transmissibility (``method``: see :func:`transmissibility`; ``"solve"`` is
+    differentiable with respect to the model's fields)."""
+    t = transmissibility(model, f_hz, (pick,), jnp.asarray([relative]), aux, method)[0]
     w2 = jnp.abs(weighting(name, f_hz)) ** 2 * jnp.asarray(psd, dtype=float)
     return jnp.sqrt(jnp.sum(w2 * jnp.abs(t) ** 2) / jnp.sum(w2))
 

@@ -14,11 +14,12 @@ moduli, 1) and the damper of each foam element (N s/m). The static equilibrium q
 step that carries the derivative: at convergence that step's derivative is the implicit-function
 one, ``dq*/dθ = −J⁻¹ ∂r/∂θ``. Forward mode gives the Jacobian (three directions at once).
 
-Constraint: the H-point height ζ* within ``H_TOLERANCE`` of the default (quadratic penalty beyond
-``PENALTY_MARGIN`` of it) and the largest foam strain below ``STRAIN_LIMIT`` (the valid range of the
-stress law); stability is only checked at the optimum (largest real part of the linearized state
-matrix's eigenvalues), not enforced during the search: read ``max_real_eigenvalue_after`` before
-trusting an optimum (the road optimum of the first run was unstable, see docs/ride.md).
+Constraints (quadratic penalties): the H-point height ζ* within ``H_TOLERANCE`` of the default (the
+penalty starts at ``PENALTY_MARGIN``), the largest foam strain below ``STRAIN_LIMIT`` (the valid range
+of the stress law) and a stable equilibrium: the largest real part of the linearized state matrix's
+eigenvalues below ``-STABILITY_MARGIN`` (its forward-mode derivative is the eigenvalue's). An
+unstable linearization makes the shortcut's SEAT meaningless (the first road optimum, found without
+this constraint, had an eigenvalue at +6.96 1/s).
 """
 
 from __future__ import annotations
@@ -68,12 +69,16 @@ DESIGN_UNITS = ("m", "1", "N s/m")
 H_TOLERANCE = 0.010  # m, H-point height window about the default
 PENALTY_MARGIN = 0.0095  # m, the penalty starts here so the optimum stays inside the window
 STRAIN_LIMIT = 0.65  # largest static foam strain (the stress law is valid to 0.70)
+STABILITY_MARGIN = 0.02  # 1/s, the largest real eigenvalue must stay below -0.02 1/s (50 s decay)
 PENALTY_WEIGHT = 100.0
 HIP_Z = 1  # output index of the H-point's vertical motion (seat frame)
 INPUTS = ("EM6", "road_C_60")
 DESIGN_FREQ_HZ = np.arange(1, 1201) * 0.05  # 0.05-60 Hz
 RIDE_LEAD_IN_S = 3.0  # s of the periodic record run before saving (decay of the start)
-RIDE_TOLERANCES = {"rtol": 1e-6, "atol": 1e-8}  # integrator tolerances of the verification rides
+# Integrator settings of the verification rides: the seat's foam dampers switch on and off with
+# contact, so a 23 s ride at full EM6 level can take 10^5-10^6 steps (the default limit is 2e5).
+RIDE_SETTINGS = {"rtol": 1e-6, "atol": 1e-8, "max_steps": 3_000_000}
+RIDE_CHUNK = 1  # seeds per compiled call: no lane waits for the slowest seed, each seed resumable
 
 
 def input_psd(name: str, f_hz) -> Float[Array, " F"]:
@@ -114,14 +119,17 @@ def implicit_equilibrium(model: SeatOccupant) -> Equilibrium:
     return Equilibrium(q=x[:-1], lam=x[-1], residual=eq.residual)
 
 
-def seat_quantities(base, theta, q_guess, f_hz, psd) -> Float[Array, " 4"]:
-    """(SEAT 1, H-point height ζ* m, largest foam strain 1, equilibrium residual N, then q* (m, rad))
-    of the design θ."""
+def seat_quantities(base, theta, q_guess, f_hz, psd) -> Float[Array, " 5+n"]:
+    """(SEAT 1, H-point height ζ* m, largest foam strain 1, equilibrium residual N, largest real part
+    of the linearized eigenvalues 1/s, then q* (m, rad)) of the design θ."""
     model = design_model(base, theta, q_guess)
     eq = implicit_equilibrium(model)
     seat = linear_seat_value(model, f_hz, psd, HIP_Z, 1.0, "Wk", aux=eq)
     strain = jnp.max(model.element_strains(eq.q))
-    return jnp.concatenate([jnp.stack([seat, eq.q[1], strain, jax.lax.stop_gradient(eq.residual)]), eq.q])
+    a_mat, _, _ = linearization(model, (HIP_Z,), eq)
+    alpha = jnp.max(jnp.linalg.eigvals(a_mat).real)
+    head = jnp.stack([seat, eq.q[1], strain, jax.lax.stop_gradient(eq.residual), alpha])
+    return jnp.concatenate([head, eq.q])
 
 
 def value_and_jacobian(fun: Callable, x: Float[Array, " P"]):
@@ -148,15 +156,18 @@ def central_differences(fun: Callable, x: np.ndarray, rel_step: float = 1e-5) ->
 
 
 def penalized(y, jac, zeta0: float):
-    """Objective SEAT + penalties (H-point window, foam strain) and its gradient in θ."""
+    """Objective SEAT + penalties (H-point window, foam strain, stability) and its gradient in θ
+    (``y``, ``jac``: the rows of :func:`seat_quantities` and their Jacobian)."""
     dz = y[1] - zeta0
     over = jnp.maximum(jnp.abs(dz) - PENALTY_MARGIN, 0.0) / PENALTY_MARGIN
     strain = jnp.maximum(y[2] - STRAIN_LIMIT, 0.0) / 0.05
-    value = y[0] + PENALTY_WEIGHT * (over**2 + strain**2)
+    unstable = jnp.maximum(y[4] + STABILITY_MARGIN, 0.0) / STABILITY_MARGIN
+    value = y[0] + PENALTY_WEIGHT * (over**2 + strain**2 + unstable**2)
     dvalue = (
         jac[0]
         + PENALTY_WEIGHT * 2 * over * jnp.sign(dz) / PENALTY_MARGIN * jac[1]
         + PENALTY_WEIGHT * 2 * strain / 0.05 * jac[2]
+        + PENALTY_WEIGHT * 2 * unstable / STABILITY_MARGIN * jac[4]
     )
     return value, dvalue
 
@@ -202,7 +213,7 @@ def optimize_design(
             y = np.asarray(y)
             if np.all(np.isfinite(y)) and y[3] < 1e-6:  # else: Newton lost the equilibrium, rejected
                 loss[i], grad[i] = float(value), np.asarray(g @ jac_u(u))
-                new[i] = {"q": y[4:], "y": y}
+                new[i] = {"q": y[5:], "y": y}
         return loss, grad, new
 
     u0 = np.asarray(unconstrained(params, jnp.asarray(theta0)))[None]
@@ -228,7 +239,8 @@ def stability(base: SeatOccupant, theta, q_guess) -> float:
 
 
 def gradient_check(base, theta, q_guess, psd, f_hz=DESIGN_FREQ_HZ, rel_step: float = 1e-5) -> dict:
-    """Forward-mode Jacobian of (SEAT, ζ*) against central differences: relative errors (2-norm)."""
+    """Forward-mode Jacobian of (SEAT, ζ*, largest real eigenvalue) against central differences:
+    relative errors (2-norm)."""
     y, jac = _seat_jac(base, jnp.asarray(theta), jnp.asarray(q_guess), f_hz, psd)
 
     def value(th):
@@ -236,7 +248,7 @@ def gradient_check(base, theta, q_guess, psd, f_hz=DESIGN_FREQ_HZ, rel_step: flo
 
     fd = central_differences(value, np.asarray(theta), rel_step)
     jac = np.asarray(jac)
-    err = [float(np.linalg.norm(jac[i] - fd[i]) / np.linalg.norm(fd[i])) for i in (0, 1)]
+    err = [float(np.linalg.norm(jac[i] - fd[i]) / np.linalg.norm(fd[i])) for i in (0, 1, 4)]
     return {
         "theta": np.asarray(theta).tolist(),
         "grad_seat": jac[0].tolist(),
@@ -245,6 +257,9 @@ def gradient_check(base, theta, q_guess, psd, f_hz=DESIGN_FREQ_HZ, rel_step: flo
         "fd_zeta": fd[1].tolist(),
         "rel_error_seat": err[0],
         "rel_error_zeta": err[1],
+        "grad_max_real_eigenvalue": jac[4].tolist(),
+        "fd_max_real_eigenvalue": fd[4].tolist(),
+        "rel_error_max_real_eigenvalue": err[2],
         "rel_step": rel_step,
     }
 
@@ -266,8 +281,8 @@ def ride_config(theta, name: str, seeds, duration: float, fs: float, base_foam=N
         "foam": {"k": (k * theta[1]).tolist(), "a": (a * theta[1]).tolist()},
         "excitation": exc,
         "analysis": {"kind": "ride"},
-        "steady_state": dict(RIDE_TOLERANCES),
-        "run": {"progress": False},
+        "steady_state": dict(RIDE_SETTINGS),
+        "run": {"progress": False, "chunk_size": RIDE_CHUNK},
     }
 
 
@@ -279,11 +294,12 @@ def t_interval(x, level: float = 0.95) -> dict:
     return {"mean": m, "ci95": [m - half, m + half], "half_width": half, "n": int(x.size)}
 
 
-def verify(theta, name: str, seeds, duration: float, fs: float) -> tuple[dict, xr.Dataset]:
+def verify(theta, name: str, seeds, duration: float, fs: float, out=None) -> tuple[dict, xr.Dataset]:
     """SEAT of design θ from the nonlinear ride over ``seeds``: mean and t-interval over the seeds
-    whose ride succeeded (status 0, finite), with the shortcut on the same records."""
+    whose ride succeeded (status 0, finite), with the shortcut on the same records. With ``out`` (a
+    NetCDF path) every seed's ride is written as it finishes and a rerun resumes."""
     t0 = time.perf_counter()
-    ds = run(ride_config(theta, name, seeds, duration, fs), progress=False)
+    ds = run(ride_config(theta, name, seeds, duration, fs), out, progress=False)
     wall = time.perf_counter() - t0
     status = np.atleast_1d(ds["status"].values)
     ok = (status == 0) & np.isfinite(np.atleast_1d(ds["SEAT"].values))
@@ -331,8 +347,10 @@ def _design_record(base, q0, name: str, settings: OptimizerSettings | None) -> d
         "max_strain_after": float(y[2]),
         "max_strain_before": float(y0[2]),
         "equilibrium_residual_N": float(y[3]),
-        "max_real_eigenvalue_before": stability(base, theta_default(), q0),
-        "max_real_eigenvalue_after": stability(base, best["theta"], best["q_guess"]),
+        "max_real_eigenvalue_before": float(y0[4]),
+        "max_real_eigenvalue_after": float(y[4]),
+        "max_real_eigenvalue_after_check": stability(base, best["theta"], best["q_guess"]),
+        "stability_margin": STABILITY_MARGIN,
         "iterations_adam_lbfgs": best["iterations"],
         "evaluations": best["evaluations"],
         "objective_history": best["history"],
@@ -375,9 +393,10 @@ def seat_design(
         designs = (("before", theta_default()), ("after", np.asarray(rec["theta_after"])))
         for label, theta in designs if seeds > 1 else ():  # seeds < 2: the shortcut only
             t0 = time.perf_counter()
-            r, ride_ds = verify(theta, name, range(seeds), duration, fs)
+            r, _ = verify(
+                theta, name, range(seeds), duration, fs, outdir / f"seat_design_ride_{name}_{label}.nc"
+            )
             rec[f"ride_{label}"] = r
-            to_netcdf(ride_ds, outdir / f"seat_design_ride_{name}_{label}.nc")
             mean = r["SEAT"]["mean"] if r["SEAT"] else float("nan")
             log(f"{name} {label}: SEAT {mean:.4f} (time domain, {r['seeds_ok']}/{seeds} seeds ok)", t0)
         q_after = jnp.asarray(rec["q_after"])
