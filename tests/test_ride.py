@@ -78,15 +78,26 @@ def em6_ride():
             "duration": 6.0,
             "sample_rate": 200.0,
             "seed": [0, 1],
-            "scale": 0.01,
+            "scale": [0.01, 10.0],  # the second level compresses the foam beyond strain_max
             "lead_in": 2.0,
         },
     }
     return jaxseat.run(cfg)
 
 
+def test_ride_beyond_the_foam_range_is_flagged_and_the_grid_returns(em6_ride):
+    bad = em6_ride.sel(scale=10.0)
+    assert (bad.status == 7).all()  # OUT_OF_RANGE: stopped at the first strain past strain_max
+    assert "7=left_the_model's_valid_range" in em6_ride.status.attrs["flag_meanings"]
+    assert np.isnan(bad.SEAT).all() and np.isnan(bad.seat_accel_z).all()
+    assert np.isfinite(bad.SEAT_linear).all()  # the shortcut does not depend on the ride
+    # it stopped early instead of spending its step budget
+    assert (bad.solver_steps < em6_ride.sel(scale=0.01).solver_steps).all()
+    assert (em6_ride.sel(scale=0.01).status == 0).all()
+
+
 def test_ride_dataset_layout_and_units(em6_ride):
-    ds = em6_ride
+    ds = em6_ride.sel(scale=0.01)
     assert ds.sizes["seed"] == 2 and ds.sizes["time"] == 1200
     assert list(ds.signal.values) == ["floor_accel_z", "seat_accel_z"]
     assert ds.time.attrs["units"] == "s" and ds.seat_accel_z.attrs["units"] == "m/s^2"
@@ -100,7 +111,7 @@ def test_ride_dataset_layout_and_units(em6_ride):
 
 
 def test_spectral_shortcut_agrees_with_the_time_domain(em6_ride):
-    ds = em6_ride
+    ds = em6_ride.sel(scale=0.01)
     np.testing.assert_allclose(ds.SEAT, ds.SEAT_linear, rtol=0.02)
     # and with the PSD-only shortcut (no record at all)
     f = np.linspace(0.0, 100.0, 6001)

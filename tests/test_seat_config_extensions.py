@@ -325,16 +325,29 @@ def test_transient_conserves_energy_with_head_and_back():
     assert np.abs(ds["constraint_residual"].values).max() < 1e-6
 
 
-@pytest.mark.slow  # ~1 min on a loaded core: ride of a 7-coordinate seat (2 s record)
+@pytest.mark.slow  # ~1.5 min on a loaded core: rides of a 7-coordinate seat (2 s records)
 def test_ride_with_head_and_back():
+    # At 0.5 x EM6 this seat compresses a foam element past the stress law's range within the
+    # record: that ride stops there, flagged (before, it ran on under the extrapolated law until
+    # its step limit, which held up CI for an hour); 0.3 x EM6 stays in range.
     cfg = {
         **BOTH,
         "analysis": {"kind": "ride"},
-        "excitation": {"kind": "spectrum", "spectrum": "EM6", "duration": 2.0, "sample_rate": 200.0},
+        "excitation": {
+            "kind": "spectrum",
+            "spectrum": "EM6",
+            "duration": 2.0,
+            "sample_rate": 200.0,
+            "scale": [0.3, 0.5],
+        },
     }
     ds = jaxseat.run(cfg, progress=False)
-    a = ds["seat_accel_z"].values
-    assert np.isfinite(a).all() and np.std(a) > 0
+    ok, bad = ds.sel(scale=0.3), ds.sel(scale=0.5)
+    a = ok["seat_accel_z"].values
+    assert int(ok.status) == 0 and np.isfinite(a).all() and np.std(a) > 0
+    assert 1.0 < float(ok.SEAT) < 10.0
+    assert int(bad.status) == 7 and np.isnan(float(bad.SEAT))
+    assert int(bad.solver_steps) < 20_000  # stopped at the excursion, not at max_steps
 
 
 @pytest.mark.slow  # ~2 min on a loaded core: an equilibrium and 8 steady states per fit step

@@ -2,7 +2,9 @@
 
 Each grid point (model parameters × excitation grid) starts at the model's static equilibrium
 (``initial_state``) and is integrated with diffrax under a :class:`~jaxseat.engine.SampledSignal`
-(after the lead-in of a periodic record), saving at the signal's rate. The absolute accelerations of
+(after the lead-in of a periodic record), saving at the signal's rate. A ride that leaves the
+model's valid range (:meth:`~jaxseat.engine.SteadyStateModel.in_valid_range`, e.g. a foam strain
+beyond ``strain_max``) stops there with status ``OUT_OF_RANGE`` (NaN metrics). The absolute accelerations of
 the setup's ride outputs (:meth:`~jaxseat.setups.Setup.ride_signals`) are the second time
 derivatives of the model's outputs along its vector field (nested ``jax.jvp``), plus the floor
 acceleration for outputs relative to the base. Per point and signal: Wk (vertical) / Wd (fore-aft)
@@ -25,7 +27,7 @@ import xarray as xr
 
 from ..comfort import crest_factor, mtvv, rms, vdv, weighted
 from ..engine._model import SteadyStateModel
-from ..engine._results import STEADY_STATE_STATUSES, Status, flag_meanings
+from ..engine._results import RIDE_STATUSES, Status, flag_meanings
 from ..engine._signal import SampledSignal
 from ..engine._steady_state import SteadyStateSettings
 from ..io._config import RunSpec
@@ -92,20 +94,26 @@ def ride_one(model: SteadyStateModel, floor: jax.Array, opt: RideOptions):
             diffrax.PIDController(rtol=s.rtol, atol=s.atol), step_ts=jnp.arange(floor.shape[-1]) * dt
         ),
         max_steps=opt.max_steps,
+        # Stop where the state leaves the model's valid range (e.g. a foam strain past the stress
+        # law's fitted range): the rest of the ride would follow extrapolated laws.
+        event=diffrax.Event(lambda t, y, args, **kw: ~model.in_valid_range(y, aux)),
         throw=False,
     )
     acc = jax.vmap(lambda t, y: output_accelerations(model, drive, aux, opt.picks, t, y))(ts, sol.ys)
     rel = jnp.asarray(opt.relative)
     acc = acc.T + rel[:, None] * floor[None, opt.lead :]
     lin = linear_response(model, floor[opt.lead :], opt.fs, opt.picks, rel, aux)
-    code = jnp.where(
-        sol.result == diffrax.RESULTS.successful,
-        int(Status.OK),
-        jnp.where(
-            sol.result == diffrax.RESULTS.max_steps_reached, int(Status.MAX_STEPS), int(Status.SOLVER_FAILED)
-        ),
+    code = jnp.select(
+        [
+            sol.result == diffrax.RESULTS.successful,
+            sol.result == diffrax.RESULTS.event_occurred,
+            sol.result == diffrax.RESULTS.max_steps_reached,
+        ],
+        [int(Status.OK), int(Status.OUT_OF_RANGE), int(Status.MAX_STEPS)],
+        int(Status.SOLVER_FAILED),
     )
     code = jnp.where((code == int(Status.OK)) & ~jnp.all(jnp.isfinite(acc)), int(Status.NONFINITE), code)
+    acc = jnp.where(code == int(Status.OK), acc, jnp.nan)  # a flagged ride has no signals
     steps = sol.stats["num_steps"] + sol.stats["num_rejected_steps"]
     return acc, lin, code, steps
 
@@ -224,7 +232,7 @@ def ride_dataset(spec, grid, sig: FloorSignals, floors, rides, flat, t0) -> xr.D
         unflatten(flat["status"], grid),
         "1",
         "solver status code",
-        flag_meanings=flag_meanings(STEADY_STATE_STATUSES),
+        flag_meanings=flag_meanings(RIDE_STATUSES),
     )
     data["solver_steps"] = variable(g, unflatten(flat["steps"], grid), "1", "accepted + rejected steps")
     coords = {

@@ -22,6 +22,8 @@ ADVICE = {
     "solver_failure": "lower the excitation level or loosen steady_state.rtol; check the foam strains",
     "non-finite_state": "the state left the model's range (foam strain far beyond strain_max); "
     "lower the level",
+    "left_the_model's_valid_range": "the ride took a foam strain beyond strain_max (the stress law "
+    "is fitted below it): lower the excitation scale, or use thicker or stiffer foam",
     "harmonic_balance_did_not_converge": "raise harmonic_balance.max_iterations or "
     "harmonic_balance.harmonics, or solve these points with sweep.method = 'shooting'",
     "harmonic_balance_failed_its_period_check": "the orbit is richer than the harmonics kept: raise "

@@ -14,7 +14,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-from jaxtyping import Array, Float
+from jaxtyping import Array, Bool, Float
 
 G = 9.81  # m/s², docs: model
 
@@ -113,6 +113,12 @@ class SteadyStateModel(eqx.Module):
         """Model quantities reduced over the M samples ``ys`` of an analysis window (one value
         per ``diagnostic_names`` entry, e.g. the largest strain); the engine reports them."""
         return jnp.zeros((0,), ys.dtype)
+
+    def in_valid_range(self, y, aux) -> Bool[Array, ""]:
+        """Whether the state lies where the model's laws hold (e.g. foam strains within the stress
+        law's fitted range). Time-domain analyses that follow a state far from the steady states
+        (rides) stop where it turns False and flag the point; the default claims no limit."""
+        return jnp.asarray(True)
 
     def relaxation_time(self, aux=None) -> Float[Array, ""]:
         """Slowest decay time (s) of free motion about equilibrium; sets the minimum transient."""

@@ -18,6 +18,7 @@ class Status(enum.IntEnum):
     STEP_COLLAPSE = 4  # continuation only: the arclength step fell below ds_min before the end
     HB_NOT_CONVERGED = 5  # harmonic balance: Newton reached max_iterations above tol
     HB_UNVERIFIED = 6  # harmonic balance: converged, but its period check failed (truncation)
+    OUT_OF_RANGE = 7  # ride: the state left the model's valid range (e.g. foam strain > strain_max)
 
     @property
     def message(self) -> str:
@@ -32,7 +33,11 @@ _MESSAGES = {
     Status.STEP_COLLAPSE: "step collapse",
     Status.HB_NOT_CONVERGED: "harmonic balance did not converge",
     Status.HB_UNVERIFIED: "harmonic balance failed its period check",
+    Status.OUT_OF_RANGE: "left the model's valid range",
 }
+
+# Codes of one ride (a time-domain response to a floor signal).
+RIDE_STATUSES = (Status.OK, Status.MAX_STEPS, Status.SOLVER_FAILED, Status.NONFINITE, Status.OUT_OF_RANGE)
 
 # Codes of a single steady state (a branch may also end with STEP_COLLAPSE).
 STEADY_STATE_STATUSES = (

@@ -7,7 +7,7 @@ from typing import ClassVar
 
 import jax
 import jax.numpy as jnp
-from jaxtyping import Array, Float
+from jaxtyping import Array, Bool, Float
 
 from ..engine._model import SteadyStateModel
 
@@ -35,6 +35,10 @@ class FoamContactModel(SteadyStateModel):
     @abc.abstractmethod
     def strain_max(self) -> Float[Array, ""]:
         """Upper end of the foam's valid strain range."""
+
+    def in_valid_range(self, y, aux) -> Bool[Array, ""]:
+        """No foam strain beyond ``strain_max`` (past it the stress polynomial is extrapolated)."""
+        return jnp.all(self.strains(y, aux) <= self.strain_max())
 
     def diagnostics(self, ys: Float[Array, "M n"], aux) -> Float[Array, " 3"]:
         strains = jax.vmap(lambda yy: self.strains(yy, aux))(ys)
