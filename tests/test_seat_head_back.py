@@ -141,9 +141,11 @@ def test_coordinates_and_outputs_extend_the_default(both):
         "theta2",
         "theta3",
     )
-    assert len(SeatOccupant.output_names) == 12  # class-level names stay the paper's
+    # class-level names: the paper's twelve, then force_x (always last, so no index moves)
+    assert SeatOccupant.output_names[:12] == model.output_names[:12]
+    assert len(SeatOccupant.output_names) == 13 and SeatOccupant.output_names[-1] == "force_x"
     assert model.coordinates[5:] == ("theta_head", "theta_back")
-    assert model.output_names[12:] == ("head_x", "head_z", "theta_head", "theta_back")
+    assert model.output_names[12:] == ("head_x", "head_z", "theta_head", "theta_back", "force_x")
     assert model.head_outputs == ("head_x", "head_z")
     y = model.initial_state(eq).at[:7].set(1e-3 * np.arange(1, 8))
     out = np.asarray(_outputs(model, y, eq))

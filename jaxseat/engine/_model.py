@@ -67,6 +67,12 @@ class Harmonic(eqx.Module):
         """Base acceleration z̈(t) in m/s²."""
         return self.accel * jnp.sin(self.omega * t + self.phase)
 
+    def acceleration_x(self, t) -> Array:
+        """Fore-aft base acceleration (m/s²): 0, as for every single-channel drive a model reads
+        through ``acceleration``. A model that can be shaken fore-aft decides itself which axis a
+        harmonic drives (e.g. ``SeatOccupant.excitation_axis``)."""
+        return jnp.zeros_like(self.acceleration(t))
+
     def velocity(self, t) -> Array:
         """Base velocity ż(t) in m/s (zero-mean periodic solution)."""
         return -self.accel / self.omega * jnp.cos(self.omega * t + self.phase)
@@ -84,11 +90,13 @@ class SteadyStateModel(eqx.Module):
     differentiable with respect to the model's fields.
 
     Class variables: ``output_names``/``output_units`` label the outputs (abstract: every model
-    sets them); ``diagnostic_names``/``_units``/``_descriptions`` label :meth:`diagnostics`.
+    sets them); ``base_axes`` the base-acceleration axes the model responds to ("z" vertical,
+    "x" fore-aft; default vertical only); ``diagnostic_names``/``_units``/``_descriptions`` label :meth:`diagnostics`.
     """
 
     output_names: eqx.AbstractClassVar[tuple[str, ...]]
     output_units: eqx.AbstractClassVar[tuple[str, ...]]
+    base_axes: ClassVar[tuple[str, ...]] = ("z",)
     diagnostic_names: ClassVar[tuple[str, ...]] = ()
     diagnostic_units: ClassVar[tuple[str, ...]] = ()
     diagnostic_descriptions: ClassVar[tuple[str, ...]] = ()

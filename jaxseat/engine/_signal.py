@@ -1,6 +1,7 @@
 """A sampled floor-acceleration drive: the excitation of a ride (docs: ride).
 
-Models call ``drive.acceleration(t)`` only (the vertical base acceleration), so a
+Models call ``drive.acceleration(t)`` (the vertical base acceleration) and, where they have a
+fore-aft freedom (``base_axes`` holds "x", e.g. the seat), ``drive.acceleration_x(t)``, so a
 :class:`SampledSignal` drives any model in place of a :class:`~jaxseat.engine.Harmonic`. The samples
 are interpolated linearly: the interpolant is continuous, exact at the samples, and its error
 between samples is at most ``h² max|a''| / 8`` (``h = 1/fs``). For a sinusoid with N samples per
@@ -30,8 +31,9 @@ class SampledSignal(eqx.Module):
     Attributes:
         accel_z: vertical floor acceleration samples (m/s²), shape (n,), n ≥ 2.
         dt: sample spacing (s), > 0.
-        accel_x: fore-aft floor acceleration samples (m/s²), shape (n,) (zeros when not measured;
-            the current models are driven vertically only and ignore it).
+        accel_x: fore-aft floor acceleration samples (m/s²), shape (n,) (zeros when not measured);
+            read by models with a fore-aft freedom (the seat), not by vertical-only ones (the foam
+            block, whose ride says so in its attributes).
     """
 
     accel_z: Float[Array, " n"]

@@ -15,7 +15,7 @@ import xarray as xr
 from ..io._config import ModelSection, RunSpec
 from ..io._results import unflatten, variable
 from ..io._schema import ConfigError
-from ..models.seat._model import BACK_OUTPUTS, HEAD_OUTPUTS, OUTPUT_NAMES, OUTPUT_UNITS, SeatOccupant
+from ..models.seat._model import SeatOccupant, output_names, output_units
 from ._address import Address
 from ._base import model_parameters, point_values
 from ._foam import FoamModelSetup, foam_from_spec
@@ -301,11 +301,10 @@ class SeatSetup(FoamModelSetup):
         return derived_attrs(point_dicts(values), spec.extra, grid, tuple(OCCUPANT_GROUPS), SEGMENTS)
 
     def outputs_for(self, spec: RunSpec) -> tuple[tuple[str, ...], tuple[str, ...]]:
-        """The model's outputs: the paper's twelve, then the head's and the back's when on."""
+        """The model's outputs: the paper's twelve, the head's and the back's when on, then
+        ``force_x``."""
         head, back = spec.extra.get("head", False), spec.extra.get("back_pivot", False)
-        names = OUTPUT_NAMES + HEAD_OUTPUTS * head + BACK_OUTPUTS * back
-        units = OUTPUT_UNITS + ("m", "m", "rad") * head + ("rad",) * back
-        return names, units
+        return output_names(head, back), output_units(head, back)
 
     def data_columns(self, outputs: tuple[str, ...] | None) -> dict[str, tuple[str, str]]:
         picks = outputs or ("hip_x", "hip_z")

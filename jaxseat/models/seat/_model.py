@@ -5,7 +5,8 @@ model/seat_extensions).
 Three rigid segments (torso AB, femur BC, shin CD) with generalized coordinates
 q = (ξ, ζ, θ₁, θ₂, θ₃): the hip B = (ξ, ζ) in the seat frame (m) and the segment angles from +x
 (rad); a head appends θ_head, a pivoting back θ_back. The seat frame (origin O at the seat corner,
-x forward, y up) moves vertically with the base z(t). The foot D slides on the floor pan φ(q) = 0
+x forward, y up) translates with the base: vertically z(t) and fore-aft x_b(t); both base
+accelerations act as inertial forces on every body (−m (g + z̈) vertically, −m ẍ_b fore-aft). The foot D slides on the floor pan φ(q) = 0
 (index-1 form, Baumgarte-stabilized, solved as the bordered system). Fourteen foam elements (7
 under the femur, 7 behind the torso) are attached to the body perpendicular to it; their elastic
 forces are the gradient of the foam energy, their Prony states (2 per element) and dampers act
@@ -62,8 +63,28 @@ OUTPUT_NAMES = (
     "force_z",
 )
 OUTPUT_UNITS = ("m",) * 8 + ("rad",) * 3 + ("N",)
+# Appended after every other output (head, back), so no earlier output index moves.
+FORE_AFT_OUTPUTS = ("force_x",)  # total horizontal force of seat, back and floor on the occupant
+FORE_AFT_UNITS = ("N",)
+EXCITATION_AXES = ("z", "x")
 HEAD_OUTPUTS = ("head_x", "head_z", "theta_head")  # head centre of mass G4, head angle
 BACK_OUTPUTS = ("theta_back",)
+
+
+def output_names(head: bool = False, back: bool = False) -> tuple[str, ...]:
+    """The seat model's outputs: the paper's twelve, the head's, the back's, then ``force_x``."""
+    return OUTPUT_NAMES + HEAD_OUTPUTS * head + BACK_OUTPUTS * back + FORE_AFT_OUTPUTS
+
+
+def output_units(head: bool = False, back: bool = False) -> tuple[str, ...]:
+    """Units of :func:`output_names` (m, rad, N)."""
+    return OUTPUT_UNITS + ("m", "m", "rad") * head + ("rad",) * back + FORE_AFT_UNITS
+
+
+def _is_zero(x) -> bool:
+    """True for a Python number 0 (a base acceleration known to vanish: its term is skipped, so the
+    program of a vertical-only drive is the one it always was)."""
+    return isinstance(x, int | float) and x == 0
 
 
 class _PerModel:
@@ -91,9 +112,13 @@ class SeatOccupant(SeatGeometry, SeatElements, SeatLinearization, FoamContactMod
         friction: "none" | "coulomb" | "paper" at the seat interfaces (static).
         floor_friction: foot–floor Coulomb friction on/off (static).
         gravity: m/s².
+        excitation_axis: "z" | "x" (static): the base axis a :class:`~jaxseat.engine.Harmonic`
+            drive shakes (a harmonic has one channel). Drives with both channels (a ride's
+            :class:`~jaxseat.engine.SampledSignal`) give z̈ and ẍ_b themselves.
 
     ``output_names`` on the class is the default (headless, rigid-back) list; on a model it also
-    holds ``head_x, head_z, theta_head`` (head centre of mass, head angle) and ``theta_back``.
+    holds ``head_x, head_z, theta_head`` (head centre of mass, head angle) and ``theta_back``;
+    ``force_x`` is always last.
     """
 
     occupant: Occupant
@@ -107,9 +132,11 @@ class SeatOccupant(SeatGeometry, SeatElements, SeatLinearization, FoamContactMod
     friction: str = eqx.field(static=True, default="none")
     floor_friction: bool = eqx.field(static=True, default=False)
     newton_iterations: int = eqx.field(static=True, default=8)
+    excitation_axis: str = eqx.field(static=True, default="z")
 
-    output_names: ClassVar[tuple[str, ...]] = _PerModel(OUTPUT_NAMES, "_output_names")  # type: ignore[assignment]
-    output_units: ClassVar[tuple[str, ...]] = _PerModel(OUTPUT_UNITS, "_output_units")  # type: ignore[assignment]
+    base_axes: ClassVar[tuple[str, ...]] = EXCITATION_AXES
+    output_names: ClassVar[tuple[str, ...]] = _PerModel(OUTPUT_NAMES + FORE_AFT_OUTPUTS, "_output_names")  # type: ignore[assignment]
+    output_units: ClassVar[tuple[str, ...]] = _PerModel(OUTPUT_UNITS + FORE_AFT_UNITS, "_output_units")  # type: ignore[assignment]
 
     def __init__(
         self,
@@ -124,9 +151,13 @@ class SeatOccupant(SeatGeometry, SeatElements, SeatLinearization, FoamContactMod
         friction: str = "none",
         floor_friction: bool = False,
         newton_iterations: int = 8,
+        excitation_axis: str = "z",
     ):
         if friction not in FRICTION_MODELS:
             raise ValueError(f"seat.friction = {friction!r}; choose one of {FRICTION_MODELS}")
+        if excitation_axis not in EXCITATION_AXES:
+            raise ValueError(f"excitation.axis = {excitation_axis!r}; choose one of {EXCITATION_AXES}")
+        self.excitation_axis = excitation_axis
         self.occupant = Occupant() if occupant is None else occupant
         self.seat = Seat() if seat is None else seat
         self.foam = table1() if foam is None else foam
@@ -147,10 +178,10 @@ class SeatOccupant(SeatGeometry, SeatElements, SeatLinearization, FoamContactMod
             )
 
     def _output_names(self) -> tuple[str, ...]:
-        return OUTPUT_NAMES + HEAD_OUTPUTS * self.has_head + BACK_OUTPUTS * self.has_back_pivot
+        return output_names(self.has_head, self.has_back_pivot)
 
     def _output_units(self) -> tuple[str, ...]:
-        return OUTPUT_UNITS + ("m", "m", "rad") * self.has_head + ("rad",) * self.has_back_pivot
+        return output_units(self.has_head, self.has_back_pivot)
 
     @property
     def head_outputs(self) -> tuple[str, str]:
@@ -233,33 +264,38 @@ class SeatOccupant(SeatGeometry, SeatElements, SeatLinearization, FoamContactMod
         out["M"] = mass
         out["h"] = jnp.einsum("k,kai,ka->i", masses, jg, out["cG"].reshape(nb, 2))
         out["JGy"] = jg[:, 1, :]
+        out["JGx"] = jg[:, 0, :]
         out["eps_dot"] = out["Jeps"] @ qd
         return out
 
-    def generalized_forces(self, q, qd, s, zdd, kin: dict | None = None):
+    def generalized_forces(self, q, qd, s, zdd, kin: dict | None = None, xdd=0.0):
         """Applied generalized forces (all but the constraint) and the element contact forces (N).
 
-        Gravity acts with g + z̈: in the seat frame the base acceleration is an inertial force.
+        Gravity acts with g + z̈ and the fore-aft base acceleration ẍ_b (m/s²) as −ẍ_b Σ m J_Gx: in
+        the seat frame the base accelerations are inertial forces on every body (a pivoting seat
+        back included).
         """
         kin = self.kinematics(q, qd) if kin is None else kin
         forces, q_foam = self.foam_forces(kin, s)
         q_grav = -(self.gravity + zdd) * (self.body_masses() @ kin["JGy"])
+        if not _is_zero(xdd):
+            q_grav = q_grav - xdd * (self.body_masses() @ kin["JGx"])
         q_fric = self.seat_friction(q, qd, kin, forces)
         applied = q_grav + q_foam + q_fric
         if self.has_head or self.has_back_pivot:
             applied = applied + self.joint_forces(q, qd)
         return applied, forces
 
-    def accelerations(self, q, qd, s, zdd, kin: dict | None = None):
+    def accelerations(self, q, qd, s, zdd, kin: dict | None = None, xdd=0.0):
         """Solve the bordered system ``[M −Bᵀ; B 0][q̈; λ] = [Q − h; −q̇ᵀ∇²φ q̇ − 2a B q̇ − b² φ]``.
 
         λ (N) is the floor's multiplier with the constraint force +λ∇φ (λ > 0: the floor pushes).
-        Returns (q̈, λ, element contact forces, kinematics).
+        z̈ and ẍ_b are the vertical and fore-aft base accelerations (m/s²). Returns (q̈, λ, element contact forces, kinematics).
         """
         nq = self.n_q
         kin = self.kinematics(q, qd) if kin is None else kin
         mass, h = kin["M"], kin["h"]
-        applied, forces = self.generalized_forces(q, qd, s, zdd, kin)
+        applied, forces = self.generalized_forces(q, qd, s, zdd, kin, xdd)
         phi = kin["phi"][0]
         bvec = kin["Jphi"][0]
         curv = kin["cphi"][0]
@@ -285,9 +321,10 @@ class SeatOccupant(SeatGeometry, SeatElements, SeatLinearization, FoamContactMod
             qdd, lam = solve(bvec + jnp.sign(lam) * (jac_d.T @ fric))
         return qdd, lam, forces, kin
 
-    def dynamics(self, q, qd, s, zdd):
-        """(q̈, ṡ, kinematics) of the physical state (q, q̇, s) under base acceleration z̈ (m/s²)."""
-        qdd, _, _, kin = self.accelerations(q, qd, s, zdd)
+    def dynamics(self, q, qd, s, zdd, xdd=0.0):
+        """(q̈, ṡ, kinematics) of the physical state (q, q̇, s) under the base accelerations z̈
+        (vertical) and ẍ_b (fore-aft), m/s²."""
+        qdd, _, _, kin = self.accelerations(q, qd, s, zdd, xdd=xdd)
         s_dot = self.viscoelastic * prony_rate(self.foam, kin["eps"], kin["eps_dot"], s)
         return qdd, s_dot, kin
 
@@ -312,9 +349,19 @@ class SeatOccupant(SeatGeometry, SeatElements, SeatLinearization, FoamContactMod
         ne, nq = self.seat.n_elements, self.n_q
         return aux.q + y[:nq], y[nq : 2 * nq], y[2 * nq :].reshape(ne, self.foam.n_prony)
 
+    def base_accelerations(self, drive, t):
+        """(z̈, ẍ_b) (m/s²) of ``drive`` at t: a :class:`Harmonic` shakes ``excitation_axis`` only
+        (the other is the Python number 0); any other drive gives ``acceleration`` (vertical) and
+        ``acceleration_x`` (fore-aft)."""
+        if isinstance(drive, Harmonic):
+            a = drive.acceleration(t)
+            return (a, 0.0) if self.excitation_axis == "z" else (0.0, a)
+        return drive.acceleration(t), drive.acceleration_x(t)
+
     def vector_field(self, t, y, drive: Harmonic, aux: Equilibrium) -> Float[Array, " n"]:
         q, qd, s = self.unpack(y, aux)
-        qdd, s_dot, _ = self.dynamics(q, qd, s, drive.acceleration(t))
+        zdd, xdd = self.base_accelerations(drive, t)
+        qdd, s_dot, _ = self.dynamics(q, qd, s, zdd, xdd)
         return jnp.concatenate([qd, qdd, s_dot.reshape(-1)])
 
     def strains(self, y, aux: Equilibrium) -> Float[Array, " n_el"]:
@@ -333,15 +380,26 @@ class SeatOccupant(SeatGeometry, SeatElements, SeatLinearization, FoamContactMod
             acc, masses = acc[:no], masses[:no]
         return jnp.sum(masses * (acc + zdd + self.gravity))
 
+    def horizontal_force(self, qdd, kin: dict, xdd=0.0) -> Array:
+        """Total fore-aft force of seat, back and floor on the occupant (N) = Σ m (ẍ_G + ẍ_b),
+        summed over the occupant's bodies (the head included, a pivoting seat back not)."""
+        nb, no = self.n_bodies, self.n_occupant_bodies
+        acc = kin["JGx"] @ qdd + kin["cG"].reshape(nb, 2)[:, 0]
+        masses = self.body_masses()
+        if no < nb:
+            acc, masses = acc[:no], masses[:no]
+        return jnp.sum(masses * (acc + xdd))
+
     def outputs(self, t, y, drive: Harmonic, aux: Equilibrium) -> Float[Array, " n_out"]:
         """Deviations from equilibrium, in the seat frame: hip, neck, knee, foot (x, z; m), the
         three angles (rad), the dynamic vertical force on the occupant (N, weight removed); then
-        with a head its centre of mass (x, z; m) and angle (rad), with a pivoting back its angle."""
+        with a head its centre of mass (x, z; m) and angle (rad), with a pivoting back its angle;
+        last the fore-aft force on the occupant ``force_x`` (N)."""
         q, qd, s = self.unpack(y, aux)
         pts_q, pts_eq = self.points(q), self.points(aux.q)
         pts = pts_q[:4] - pts_eq[:4]
-        zdd = drive.acceleration(t)
-        qdd, _, kin = self.dynamics(q, qd, s, zdd)
+        zdd, xdd = self.base_accelerations(drive, t)
+        qdd, _, kin = self.dynamics(q, qd, s, zdd, xdd)
         masses = self.body_masses()
         if self.n_occupant_bodies < self.n_bodies:
             masses = masses[: self.n_occupant_bodies]
@@ -354,6 +412,7 @@ class SeatOccupant(SeatGeometry, SeatElements, SeatLinearization, FoamContactMod
         if self.has_back_pivot:
             i = self.back_index
             parts.append(y[i : i + 1])
+        parts.append(self.horizontal_force(qdd, kin, xdd)[None])
         return jnp.concatenate(parts)
 
 
