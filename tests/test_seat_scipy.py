@@ -313,8 +313,9 @@ class NumpySeat:
         return np.stack([hip + big_l1 * e1, hip, knee, knee + big_l3 * e3])
 
     def outputs(self, t, y, accel: float, omega: float) -> np.ndarray:
-        """Hip, neck, knee, foot deviations (x, z; m), the angle deviations (rad) and the dynamic
-        vertical force on the occupant Σ m (ÿ_G + z̈ + g) − M₁g (N)."""
+        """Hip, neck, knee, foot deviations (x, z; m), the angle deviations (rad), the dynamic
+        vertical force on the occupant Σ m (ÿ_G + z̈ + g) − M₁g (N) and the fore-aft force
+        Σ m ẍ_G (N; the harmonic base moves vertically only)."""
         q, qd, s = self.physical(y)
         zdd = accel * math.sin(omega * t)
         qdd, _, _ = self.accelerations(q, qd, s, zdd)
@@ -323,8 +324,11 @@ class NumpySeat:
         for mk, th in ((self.M2, 2), (m34, 3), (self.M5, 4)):
             sum_m_ydd += mk * (math.cos(q[th]) * qdd[th] - math.sin(q[th]) * qd[th] ** 2)
         force = sum_m_ydd + self.M1 * zdd
+        sum_m_xdd = self.M1 * qdd[0]  # Σ m_k ẍ_Gk = ∂/∂t of Σ m_k ẋ_Gk
+        for mk, th in ((self.M2, 2), (m34, 3), (self.M5, 4)):
+            sum_m_xdd += mk * (-math.sin(q[th]) * qdd[th] - math.cos(q[th]) * qd[th] ** 2)
         d = self.joint_points(q) - self.joint_points(self.q_star)
-        return np.concatenate([d[1], d[0], d[2], d[3], y[2:N_Q], [force]])
+        return np.concatenate([d[1], d[0], d[2], d[3], y[2:N_Q], [force, sum_m_xdd]])
 
 
 # ------------------------------------------------------------------------------------------------
@@ -511,9 +515,9 @@ def test_outputs_match_jaxseat(seat):
         ref = np.asarray(out(model, jnp.asarray(t), jnp.asarray(y), drive, aux))
         got = ns.outputs(t, y, accel, 2 * math.pi * freq)
         assert ref.shape == got.shape == (len(model.output_names),)
-        np.testing.assert_allclose(got[:-1], ref[:-1], rtol=1e-10, atol=1e-15)
-        np.testing.assert_allclose(got[-1], ref[-1], rtol=1e-9, atol=1e-9)
-        assert abs(ref[-1]) > 1.0  # the random velocities load the seat
+        np.testing.assert_allclose(got[:-2], ref[:-2], rtol=1e-10, atol=1e-15)
+        np.testing.assert_allclose(got[-2:], ref[-2:], rtol=1e-9, atol=1e-9)  # force_z, force_x
+        assert abs(ref[-2]) > 1.0 and abs(ref[-1]) > 1.0  # the random velocities load the seat
 
 
 # ------------------------------------------------------------------------------------------------

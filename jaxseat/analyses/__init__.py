@@ -14,6 +14,8 @@ from ._ride import ride as ride
 from ._ride import ride_metrics as ride_metrics
 from ._ride_biodynamics import normalized_apparent_mass as normalized_apparent_mass
 from ._ride_biodynamics import resonance_vs_level as resonance_vs_level
+from ._ride_linear import apparent_mass as apparent_mass
+from ._ride_linear import feedthrough as feedthrough
 from ._ride_linear import linear_response as linear_response
 from ._ride_linear import linear_seat_value as linear_seat_value
 from ._ride_linear import linearization as linearization

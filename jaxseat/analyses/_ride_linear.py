@@ -1,10 +1,12 @@
 """The spectral shortcut of a ride: the model linearized about its static equilibrium.
 
-For small floor motion the model is ``ẏ = A y + B z̈``, an output ``o = C y``, and the absolute
-acceleration at that output per unit floor acceleration is ``T(f) = s² C (sI − A)⁻¹ B + r`` with
-``s = 2πif`` and ``r = 1`` for an output measured relative to the moving base along the excitation
-(0 otherwise). With a floor PSD ``G(f)`` the weighted r.m.s. ratio (SEAT) is
-``√(∫|W T|² G df / ∫|W|² G df)``; nothing is integrated in time.
+For small floor motion the model is ``ẏ = A y + B a`` with ``a`` the floor acceleration along one
+axis (``"z"`` vertical, the column of z̈; ``"x"`` fore-aft, of ẍ_b, for models whose ``base_axes``
+hold it), an output ``o = C y + D a``, and the absolute acceleration at a position output per unit
+floor acceleration is ``T(f) = s² C (sI − A)⁻¹ B + r`` with ``s = 2πif`` and ``r = 1`` for an output
+measured relative to the moving base along the excitation (0 otherwise). With a floor PSD ``G(f)``
+the weighted r.m.s. ratio (SEAT) is ``√(∫|W T|² G df / ∫|W|² G df)``; nothing is integrated in
+time. The apparent mass is the force output per unit base acceleration, ``C (sI − A)⁻¹ B + D``.
 """
 
 from __future__ import annotations
@@ -17,22 +19,49 @@ from jaxtyping import Array, ArrayLike, Complex, Float
 from ..comfort import weighting
 from ..engine._model import SteadyStateModel
 
+AXES = ("z", "x")
+
 
 class ConstantDrive(eqx.Module):
-    """A constant base acceleration (m/s²): the input through which a model is linearized."""
+    """Constant base accelerations (m/s²): the input through which a model is linearized.
+
+    Attributes:
+        accel: vertical base acceleration z̈ (m/s²).
+        accel_x: fore-aft base acceleration ẍ_b (m/s²); the Python number 0 (the default) is a
+            known zero, which the seat skips (the vertical program stays the one it always was).
+    """
 
     accel: Float[Array, ""]
+    accel_x: Float[Array, ""] | float = 0.0
 
     def acceleration(self, t) -> Array:
         return self.accel + 0.0 * jnp.asarray(t)
 
-    def acceleration_x(self, t) -> Array:
-        return 0.0 * self.accel
+    def acceleration_x(self, t) -> Array | float:
+        if isinstance(self.accel_x, int | float):
+            return self.accel_x
+        return self.accel_x + 0.0 * jnp.asarray(t)
 
 
-def linearization(model: SteadyStateModel, picks: tuple[int, ...], aux=None):
+def _check_axis(model: SteadyStateModel, axis: str) -> None:
+    if axis not in AXES:
+        raise ValueError(f"axis = {axis!r}; choose one of {AXES} (vertical, fore-aft)")
+    if axis not in model.base_axes:
+        raise ValueError(
+            f"axis = {axis!r}: {type(model).__name__} has no response to a base acceleration along "
+            f"{axis} (its base_axes are {model.base_axes}); use axis = 'z'"
+        )
+
+
+def _drive(axis: str, a) -> ConstantDrive:
+    return ConstantDrive(a) if axis == "z" else ConstantDrive(jnp.zeros_like(a), a)
+
+
+def linearization(model: SteadyStateModel, picks: tuple[int, ...], aux=None, axis: str = "z"):
     """(A, B, C) of ``model`` about its static equilibrium: state matrix, floor-acceleration input
-    column (per m/s²) and the rows of the outputs ``picks`` (output units per state unit)."""
+    column along ``axis`` ("z" vertical, "x" fore-aft; per m/s²) and the rows of the outputs
+    ``picks`` (output units per state unit)."""
+    _check_axis(model, axis)
     aux = model.prepare() if aux is None else aux
     y0 = model.initial_state(aux)
     zero = jnp.zeros((), y0.dtype)
@@ -41,10 +70,48 @@ def linearization(model: SteadyStateModel, picks: tuple[int, ...], aux=None):
         return model.vector_field(zero, y, ConstantDrive(a), aux)
 
     a_mat = jax.jacfwd(f, 0)(y0, zero)
-    b_vec = jax.jacfwd(f, 1)(y0, zero)
+    if axis == "z":
+        b_vec = jax.jacfwd(f, 1)(y0, zero)
+    else:
+        b_vec = jax.jacfwd(lambda a: model.vector_field(zero, y0, _drive(axis, a), aux))(zero)
     idx = jnp.asarray(picks)
     c_mat = jax.jacfwd(lambda y: model.outputs(zero, y, ConstantDrive(zero), aux)[idx])(y0)
     return a_mat, b_vec, c_mat
+
+
+def feedthrough(model: SteadyStateModel, picks: tuple[int, ...], aux=None, axis: str = "z") -> Array:
+    """D: the direct dependence of the outputs ``picks`` on the base acceleration along ``axis``
+    at equilibrium (output units per m/s²; nonzero for forces, zero for positions)."""
+    _check_axis(model, axis)
+    aux = model.prepare() if aux is None else aux
+    y0 = model.initial_state(aux)
+    zero = jnp.zeros((), y0.dtype)
+    idx = jnp.asarray(picks)
+    return jax.jacfwd(lambda a: model.outputs(zero, y0, _drive(axis, a), aux)[idx])(zero)
+
+
+def apparent_mass(
+    model: SteadyStateModel, f_hz: Float[ArrayLike, " F"], axis: str = "z", aux=None
+) -> Complex[Array, " F"]:
+    """Linear apparent mass (kg) along ``axis`` about the static equilibrium: the force of the
+    supports on the body per unit base acceleration, ``C (sI − A)⁻¹ B + D`` of the output
+    ``force_z`` (vertical) or ``force_x`` (fore-aft), complex, phase relative to the base
+    acceleration. At 0 Hz everything moves with the base and it is the supported mass."""
+    name = f"force_{axis}"
+    _check_axis(model, axis)
+    if name not in model.output_names:
+        raise ValueError(f"apparent_mass: {type(model).__name__} has no output {name!r}")
+    pick = (model.output_names.index(name),)
+    aux = model.prepare() if aux is None else aux
+    a_mat, b_vec, c_mat = linearization(model, pick, aux, axis)
+    d = feedthrough(model, pick, aux, axis)[0]
+    f = jnp.asarray(f_hz, dtype=float)
+    eye = jnp.eye(a_mat.shape[0], dtype=complex)
+
+    def one(sk):
+        return (c_mat @ jnp.linalg.solve(sk * eye - a_mat, b_vec.astype(complex)))[0]
+
+    return jax.vmap(one)(2j * jnp.pi * f) + d
 
 
 def transmissibility(
@@ -54,9 +121,11 @@ def transmissibility(
     relative: Float[ArrayLike, " k"],
     aux=None,
     method: str = "solve",
+    axis: str = "z",
 ) -> Complex[Array, "k F"]:
     """Absolute-acceleration transmissibility ``T(f)`` (1) of the outputs ``picks`` from the floor's
-    vertical acceleration, about the static equilibrium; ``relative`` adds 1 per output (0/1).
+    acceleration along ``axis`` ("z" vertical, "x" fore-aft), about the static equilibrium;
+    ``relative`` adds 1 per output (0/1: the output is measured relative to the base along it).
 
     ``method="solve"`` solves ``(sI − A) x = B`` at every frequency (differentiable in both modes);
     ``"modal"`` diagonalizes ``A`` once, ``T = s² Σⱼ (C vⱼ)(wⱼ B) / (s − λⱼ) + r``, and costs one
@@ -64,7 +133,7 @@ def transmissibility(
     it to evaluate, not to differentiate)."""
     if method not in ("solve", "modal"):
         raise ValueError(f"transmissibility: method {method!r}, use 'solve' or 'modal'")
-    a_mat, b_vec, c_mat = linearization(model, picks, aux)
+    a_mat, b_vec, c_mat = linearization(model, picks, aux, axis)
     rel = jnp.asarray(relative, dtype=float)
     f = jnp.asarray(f_hz, dtype=float)
     s = 2j * jnp.pi * jnp.where(f > 0, f, 1.0)  # at 0 Hz (singular A: inert states) T = r
@@ -102,13 +171,30 @@ def linear_seat_value(
 
 
 def linear_response(
-    model: SteadyStateModel, floor: Float[Array, " n"], fs: float, picks, relative, aux=None
+    model: SteadyStateModel,
+    floor: Float[Array, " n"],
+    fs: float,
+    picks,
+    relative,
+    aux=None,
+    floor_x: Float[Array, " n"] | None = None,
+    relative_x=None,
 ) -> Float[Array, "k n"]:
     """Periodic steady response (absolute accelerations, m/s²) of the linearized model to the
-    ``n``-sample floor record ``floor`` (m/s², taken as one period), bin by bin."""
+    ``n``-sample floor record ``floor`` (vertical, m/s², taken as one period), bin by bin; with
+    ``floor_x`` the fore-aft record adds its response (``relative_x``: 1 per output measured
+    relative to the base fore-aft)."""
     n = floor.shape[-1]
     f = jnp.arange(n // 2 + 1) * (fs / n)
-    t = transmissibility(model, f, picks, relative, aux)
-    if n % 2 == 0:
-        t = t.at[:, -1].set(jnp.real(t[:, -1]))
-    return jnp.fft.irfft(jnp.fft.rfft(floor)[None] * t, n=n)
+
+    def part(rec, rel, axis):
+        t = transmissibility(model, f, picks, rel, aux, axis=axis)
+        if n % 2 == 0:
+            t = t.at[:, -1].set(jnp.real(t[:, -1]))
+        return jnp.fft.rfft(rec)[None] * t
+
+    spec = part(floor, relative, "z")
+    if floor_x is not None:
+        rel_x = jnp.zeros(len(picks)) if relative_x is None else relative_x
+        spec = spec + part(floor_x, rel_x, "x")
+    return jnp.fft.irfft(spec, n=n)

@@ -91,7 +91,8 @@ class SteadyStateModel(eqx.Module):
 
     Class variables: ``output_names``/``output_units`` label the outputs (abstract: every model
     sets them); ``base_axes`` the base-acceleration axes the model responds to ("z" vertical,
-    "x" fore-aft; default vertical only); ``diagnostic_names``/``_units``/``_descriptions`` label :meth:`diagnostics`.
+    "x" fore-aft; default vertical only); ``diagnostic_names``/``_units``/``_descriptions`` label
+    :meth:`diagnostics`.
     """
 
     output_names: eqx.AbstractClassVar[tuple[str, ...]]

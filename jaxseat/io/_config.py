@@ -45,6 +45,7 @@ FOAM_KEYS = {
 }
 
 EXCITATION_KINDS = ("harmonic", "signal", "spectrum", "road")
+EXCITATION_AXES = ("z", "x")
 _SEED = Key("grid_float", 0, "1", lambda x: x >= 0 and float(x).is_integer(), "a non-negative integer")
 EXCITATION_KEYS = {
     "kind": Key(
@@ -57,6 +58,14 @@ EXCITATION_KEYS = {
     ),
     "accel_g": Key(
         "grid_float", 0.1, "g (peak base acceleration, g = 9.81 m/s^2)", positive, "> 0", "excitation level"
+    ),
+    "axis": Key(
+        "str",
+        "z",
+        "",
+        lambda a: a in EXCITATION_AXES,
+        f"one of {EXCITATION_AXES}",
+        "kind = 'harmonic': base axis shaken, z vertical or x fore-aft (models with a fore-aft freedom)",
     ),
     "file": Key("str", None, "path to a CSV time_s, accel_z[, accel_x] (s, m/s^2)", doc="kind = 'signal'"),
     "spectrum": Key(
@@ -74,7 +83,7 @@ EXCITATION_KEYS = {
 }
 # The keys each excitation kind accepts (besides ``kind``) and those it requires.
 _EXCITATION_USES = {
-    "harmonic": (("accel_g",), ()),
+    "harmonic": (("accel_g", "axis"), ()),
     "signal": (("file", "sample_rate", "scale"), ("file",)),
     "spectrum": (("spectrum", "sample_rate", "duration", "seed", "scale", "lead_in"), ("spectrum",)),
     "road": (
@@ -299,6 +308,8 @@ def excitation_section(cfg: dict, base: Path | None, analysis: str) -> dict:
     schema = {k: EXCITATION_KEYS[k] for k in allowed}
     out = section({"excitation": {k: v for k, v in tab.items() if k != "kind"}}, "excitation", schema)
     if kind == "harmonic":
+        if "axis" not in tab:  # the vertical default stays implicit: a vertical config is unchanged
+            out.pop("axis")
         return out
     if "seed" in out:
         out["seed"] = [int(x) for x in out["seed"]] if isinstance(out["seed"], list) else int(out["seed"])

@@ -101,4 +101,12 @@ def load_config(config: str | Path | dict) -> RunSpec:
         cfg, base, model, parsed, analysis, dict(setup.steady_defaults), dict(setup.analysis_sections)
     )
     spec.raw = setup.raw_config(spec.raw, analysis)
+    axis = spec.excitation.get("axis", "z")
+    axes = ("z",) if setup.model_class is None else tuple(setup.model_class.base_axes)
+    if axis not in axes:
+        raise ConfigError(
+            f"config key 'excitation.axis' = {axis!r}: model = {model!r} is driven along {axes} only "
+            f"(it has no {'fore-aft' if axis == 'x' else axis} freedom); remove excitation.axis or set it "
+            f"to 'z'"
+        )
     return spec

@@ -32,6 +32,7 @@ from ._seat_config import (
     OCCUPANT_KEYS,
     SEAT_KEYS,
     SEGMENTS,
+    excitation_axis,
     parse_seat,
     point_dicts,
     seat_addresses,
@@ -56,7 +57,7 @@ def _amp_phase(z):
 
 def _relative(coeffs, z1, d3, idx: dict, specs) -> dict:
     """Per-harmonic amplitude and phase of outputs (name, output, absolute, unit, description);
-    an absolute vertical output adds the base motion to harmonic 1."""
+    an absolute output (along the excitation axis) adds the base motion to harmonic 1."""
     dh = (*d3, "harmonic")
     data = {}
     for name, out, absolute, unit, desc in specs:
@@ -73,9 +74,15 @@ def _relative(coeffs, z1, d3, idx: dict, specs) -> dict:
     return data
 
 
-def _harmonic_variables(coeffs, z1, d3, idx: dict) -> dict:
+def _harmonic_variables(coeffs, z1, d3, idx: dict, axis: str = "z") -> dict:
     """hip_x, hip_z, neck_x (relative) and neck_z (absolute) per harmonic, with phases; with a
-    head head_x (relative), head_z (absolute) and head_angle, with a pivoting back back_angle."""
+    head head_x (relative), head_z (absolute) and head_angle, with a pivoting back back_angle.
+
+    Under a fore-aft excitation (``axis = "x"``) every x output is relative to the seat (the
+    seat frame moves fore-aft) and the z outputs are absolute (= relative: no vertical base motion).
+    """
+    if axis == "x":
+        return _relative(coeffs, z1, d3, idx, _fore_aft_specs(idx))
     specs = [
         ("hip_x", "hip_x", False, "m", "H-point fore-aft displacement relative to the seat"),
         ("hip_z", "hip_z", False, "m", "H-point vertical displacement relative to the seat"),
@@ -105,11 +112,78 @@ def _harmonic_variables(coeffs, z1, d3, idx: dict) -> dict:
     return _relative(coeffs, z1, d3, idx, specs)
 
 
-def _ratio_variables(coeffs, z1, zdd1, d3, idx: dict) -> dict:
+def _fore_aft_specs(idx: dict) -> list:
+    """The specs of :func:`_harmonic_variables` under a fore-aft base excitation."""
+    rel = "relative to the seat (the base moves fore-aft)"
+    specs = [
+        ("hip_x", "hip_x", False, "m", "H-point fore-aft displacement relative to the seat"),
+        ("hip_z", "hip_z", False, "m", "H-point vertical displacement relative to the seat"),
+        ("neck_x", "neck_x", False, "m", f"neck-point fore-aft displacement {rel}"),
+        ("neck_z", "neck_z", False, "m", "neck-point vertical motion (absolute = relative)"),
+    ]
+    if "head_x" in idx:
+        specs += [
+            ("head_x", "head_x", False, "m", f"head centre-of-mass fore-aft displacement {rel}"),
+            ("head_z", "head_z", False, "m", "head centre-of-mass vertical motion (absolute = relative)"),
+            ("head_angle", "theta_head", False, "deg", "head angle theta_head about its equilibrium"),
+        ]
+    if "theta_back" in idx:
+        specs.append(("back_angle", "theta_back", False, "deg", "seat-back angle about its equilibrium"))
+    return specs
+
+
+def _fore_aft_ratios(coeffs, x1, xdd1, idx: dict) -> list:
+    """(name, numerator, denominator, unit, description) of the ratios under a fore-aft base
+    excitation x_b: seat-to-head transmissibilities in both axes and the fore-aft apparent mass.
+    The vertical apparent mass (force_z / ẍ_b would be a cross-axis quantity) is left out."""
+    head = "head_x" in idx
+    hx, hz = ("head_x", "head_z") if head else ("neck_x", "neck_z")
+    where = "head centre of mass" if head else "neck"
+    ratios = [
+        (
+            "sth_fore_aft",
+            coeffs[..., idx[hx], 1] + x1,
+            x1,
+            "1",
+            f"seat-to-head fore-aft transmissibility |A_{where},x| / |x_b| (harmonic 1)",
+        ),
+        (
+            "sth_vertical",
+            coeffs[..., idx[hz], 1],
+            x1,
+            "1",
+            f"cross-axis transmissibility |A_{where},z| / |x_b|",
+        ),
+        (
+            "apparent_mass_fore_aft",
+            coeffs[..., idx["force_x"], 1],
+            xdd1,
+            "kg",
+            "fore-aft force of seat, back and floor on the occupant / fore-aft base acceleration",
+        ),
+    ]
+    if head:
+        ratios.append(
+            (
+                "sth_fore_aft_neck",
+                coeffs[..., idx["neck_x"], 1] + x1,
+                x1,
+                "1",
+                "seat-to-neck fore-aft transmissibility |A_neck,x| / |x_b| (harmonic 1)",
+            )
+        )
+    return ratios
+
+
+def _ratio_variables(coeffs, z1, zdd1, d3, idx: dict, axis: str = "z") -> dict:
     """Transmissibilities, apparent mass, point motions and segment angles (harmonic 1).
 
     The seat-to-head transmissibility is taken at the head's centre of mass with a head, else
-    at the neck point (the paper's); with a head the neck's is kept as ``sth_vertical_neck``."""
+    at the neck point (the paper's); with a head the neck's is kept as ``sth_vertical_neck``.
+    Under a fore-aft excitation (``axis = "x"``, ``z1``/``zdd1`` then the fore-aft base motion) see
+    :func:`_fore_aft_ratios`; the point motions are absolute along x."""
+    if axis == "x":
+        return _ratio_data(coeffs, z1, d3, idx, _fore_aft_ratios(coeffs, z1, zdd1, idx), 0)
     head = "head_x" in idx
     hx, hz = ("head_x", "head_z") if head else ("neck_x", "neck_z")
     where = "head centre of mass" if head else "neck"
@@ -146,6 +220,12 @@ def _ratio_variables(coeffs, z1, zdd1, d3, idx: dict) -> dict:
                 "seat-to-neck transmissibility |A_neck,z| / |z| (harmonic 1)",
             )
         )
+    return _ratio_data(coeffs, z1, d3, idx, ratios, 1)
+
+
+def _ratio_data(coeffs, b1, d3, idx: dict, ratios: list, along: int) -> dict:
+    """The ratios, and the point motions and angles (harmonic 1); ``b1`` the base displacement
+    phasor, along point axis ``along`` (0: x, 1: z), added to make the point motions absolute."""
     data = {}
     for name, num, den, unit, desc in ratios:
         val = num / den
@@ -161,13 +241,14 @@ def _ratio_variables(coeffs, z1, zdd1, d3, idx: dict) -> dict:
         ],
         -2,
     )
-    pts[..., 1] += z1[..., None]  # absolute vertical motion
+    pts[..., along] += b1[..., None]  # absolute motion along the excitation
     a, ph = _amp_phase(pts)
+    other = "x relative = absolute" if along == 1 else "z relative = absolute"
     data["point_motion"] = variable(
         (*d3, "point", "axis"),
         a,
         "m",
-        "harmonic-1 amplitude of the neck, hip, knee and foot (absolute z; x relative = absolute)",
+        f"harmonic-1 amplitude of the neck, hip, knee and foot (absolute {'xz'[along]}; {other})",
     )
     data["point_motion_phase"] = variable(
         (*d3, "point", "axis"), ph, "rad", "harmonic-1 phase of the neck, hip, knee and foot"
@@ -191,7 +272,8 @@ def _models_with_failures(spec, foam, points, reports) -> SeatOccupant:
         )
     n_q = next(len(r.q) for r, good in zip(reports, ok, strict=True) if good)
     qs = [r.q if good else np.full(n_q, np.nan) for r, good in zip(reports, ok, strict=True)]
-    models = [seat_model(p, spec.extra, foam, q_guess=q) for p, q in zip(points, qs, strict=True)]
+    axis = excitation_axis(spec)
+    models = [seat_model(p, spec.extra, foam, q, axis) for p, q in zip(points, qs, strict=True)]
     return jax.tree.map(lambda *xs: jnp.stack(xs), *models)
 
 
@@ -265,7 +347,10 @@ class SeatSetup(FoamModelSetup):
         mgrid = {k: v for k, v in grid.items() if k != "accel_g"}
         ok = np.all(np.isfinite(np.asarray(models.q_guess)), axis=-1)  # see _models_with_failures
         idx = {name: i for i, name in enumerate(models.output_names)}
-        head = _harmonic_variables(coeffs, z1, d3, idx) | _ratio_variables(coeffs, z1, zdd1, d3, idx)
+        axis = excitation_axis(spec)  # z1, zdd1: the base motion along it
+        head = _harmonic_variables(coeffs, z1, d3, idx, axis) | _ratio_variables(
+            coeffs, z1, zdd1, d3, idx, axis
+        )
         mg = tuple(mgrid)
         q_eq = np.asarray(models.q_guess)
         tail = {
@@ -298,7 +383,13 @@ class SeatSetup(FoamModelSetup):
         """``derived_parameters`` (JSON): every value derived from ``occupant.body``,
         ``occupant.head`` and ``seat.back_pivot`` (none without them)."""
         grid, values = point_values(spec, model_parameters(spec))
-        return derived_attrs(point_dicts(values), spec.extra, grid, tuple(OCCUPANT_GROUPS), SEGMENTS)
+        attrs = derived_attrs(point_dicts(values), spec.extra, grid, tuple(OCCUPANT_GROUPS), SEGMENTS)
+        if excitation_axis(spec) == "x":
+            attrs["excitation_axis"] = (
+                "x: fore-aft base excitation; sth_fore_aft and apparent_mass_fore_aft are in-line, "
+                "sth_vertical is cross-axis, the vertical apparent_mass is not computed"
+            )
+        return attrs
 
     def outputs_for(self, spec: RunSpec) -> tuple[tuple[str, ...], tuple[str, ...]]:
         """The model's outputs: the paper's twelve, the head's and the back's when on, then

@@ -25,7 +25,7 @@ from ..models.seat._statics import (
     undamped_variant,
 )
 from ._base import point_values
-from ._seat_config import point_dicts, seat_model
+from ._seat_config import excitation_axis, point_dicts, seat_model
 from ._seat_results import (
     MODE_SCALE,
     MOTIONS,
@@ -100,7 +100,8 @@ def equilibria(spec: RunSpec, foam: FoamParams, points: list[dict], grid: dict, 
 
 
 def _models_at_equilibrium(spec, foam, points, reports) -> SeatOccupant:
-    models = [seat_model(p, spec.extra, foam, q_guess=r.q) for p, r in zip(points, reports, strict=True)]
+    axis = excitation_axis(spec)
+    models = [seat_model(p, spec.extra, foam, r.q, axis) for p, r in zip(points, reports, strict=True)]
     return jax.tree.map(lambda *xs: jnp.stack(xs), *models)
 
 
@@ -310,7 +311,8 @@ def _transient_arrays(model: SeatOccupant, eq, drive: Harmonic, y0, ts, rtol, at
 
     def per_time(t, y):
         q, qd, s = model.unpack(y, eq)
-        qdd, lam, _, kin = model.accelerations(q, qd, s, drive.acceleration(t))
+        zdd, xdd = model.base_accelerations(drive, t)
+        qdd, lam, _, kin = model.accelerations(q, qd, s, zdd, xdd=xdd)
         return dict(
             q=q,
             points=model.points(q),
@@ -332,7 +334,7 @@ def _transient_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
     p = points[0]
     tr = spec.sections["transient"]
     rep = equilibria(spec, foam, [p], {}, strict=True)[0]
-    model = seat_model(p, spec.extra, foam, q_guess=rep.q)
+    model = seat_model(p, spec.extra, foam, rep.q, excitation_axis(spec))
     accel = p["accel_g"] * G
     if tr["conservative"]:
         model = undamped_variant(model, "elastic")
@@ -374,7 +376,9 @@ def _transient_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
         ),
         "strain_bottom": variable((*t, "element_bottom"), arr["strains"][:, :nb], "1", "seat-bottom strains"),
         "strain_back": variable((*t, "element_back"), arr["strains"][:, nb:], "1", "seat-back strains"),
-        "base_displacement": variable(t, np.asarray(jax.vmap(drive.displacement)(ts)), "m", "z(t)"),
+        "base_displacement": variable(
+            t, np.asarray(jax.vmap(drive.displacement)(ts)), "m", f"{model.excitation_axis}(t)"
+        ),
     }
     coords = {
         "time": xr.Variable("time", np.asarray(ts), {"units": "s"}),

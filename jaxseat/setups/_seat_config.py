@@ -223,8 +223,14 @@ def _seat_fields() -> dict[str, tuple[str, float]]:
     return out | {k: (fld, 1.0) for k, fld in SCALAR_FIELDS.items()}
 
 
-def seat_model(p: dict, extra: dict, foam: FoamParams, q_guess=None) -> SeatOccupant:
-    """One SeatOccupant from flat parameter values (config names and units: angles in degrees)."""
+def excitation_axis(spec) -> str:
+    """``excitation.axis`` of a run: "z" (vertical, the default) or "x" (fore-aft)."""
+    return spec.excitation.get("axis", "z")
+
+
+def seat_model(p: dict, extra: dict, foam: FoamParams, q_guess=None, axis: str = "z") -> SeatOccupant:
+    """One SeatOccupant from flat parameter values (config names and units: angles in degrees);
+    ``axis`` is the base axis a harmonic drive shakes (``excitation.axis``)."""
     seg = segment_values(p, extra, tuple(OCCUPANT_GROUPS), SEGMENTS)
     head, back_pivot = model_parts(p, extra, seg)
     occ = Occupant(**{g: [seg[f"{g}_{s}"] for s in SEGMENTS] for g in OCCUPANT_GROUPS}, head=head)
@@ -254,6 +260,7 @@ def seat_model(p: dict, extra: dict, foam: FoamParams, q_guess=None) -> SeatOccu
         q_guess=q_guess,
         friction=extra["friction"],
         floor_friction=extra["floor_friction"],
+        excitation_axis=axis,
     )
 
 

@@ -6,11 +6,11 @@ Three rigid segments (torso AB, femur BC, shin CD) with generalized coordinates
 q = (ξ, ζ, θ₁, θ₂, θ₃): the hip B = (ξ, ζ) in the seat frame (m) and the segment angles from +x
 (rad); a head appends θ_head, a pivoting back θ_back. The seat frame (origin O at the seat corner,
 x forward, y up) translates with the base: vertically z(t) and fore-aft x_b(t); both base
-accelerations act as inertial forces on every body (−m (g + z̈) vertically, −m ẍ_b fore-aft). The foot D slides on the floor pan φ(q) = 0
-(index-1 form, Baumgarte-stabilized, solved as the bordered system). Fourteen foam elements (7
-under the femur, 7 behind the torso) are attached to the body perpendicular to it; their elastic
-forces are the gradient of the foam energy, their Prony states (2 per element) and dampers act
-through the same strain kinematics.
+accelerations act as inertial forces on every body (−m (g + z̈) vertically, −m ẍ_b fore-aft).
+The foot D slides on the floor pan φ(q) = 0 (index-1 form, Baumgarte-stabilized, solved as the
+bordered system). Fourteen foam elements (7 under the femur, 7 behind the torso) are attached to
+the body perpendicular to it; their elastic forces are the gradient of the foam energy, their
+Prony states (2 per element) and dampers act through the same strain kinematics.
 
 Everything here is a pure JAX function of (state, time, params). The mass matrix and the velocity
 terms come from the kinetic energy by autodiff, the constraint Jacobian and its curvature from φ,
@@ -290,7 +290,8 @@ class SeatOccupant(SeatGeometry, SeatElements, SeatLinearization, FoamContactMod
         """Solve the bordered system ``[M −Bᵀ; B 0][q̈; λ] = [Q − h; −q̇ᵀ∇²φ q̇ − 2a B q̇ − b² φ]``.
 
         λ (N) is the floor's multiplier with the constraint force +λ∇φ (λ > 0: the floor pushes).
-        z̈ and ẍ_b are the vertical and fore-aft base accelerations (m/s²). Returns (q̈, λ, element contact forces, kinematics).
+        z̈ and ẍ_b are the vertical and fore-aft base accelerations (m/s²).
+        Returns (q̈, λ, element contact forces, kinematics).
         """
         nq = self.n_q
         kin = self.kinematics(q, qd) if kin is None else kin
