@@ -5,7 +5,11 @@ Each grid point (model parameters × excitation grid) starts at the model's stat
 (after the lead-in of a periodic record), saving at the signal's rate. The absolute accelerations of
 the setup's ride outputs (:meth:`~jaxseat.setups.Setup.ride_signals`) are the second time
 derivatives of the model's outputs along its vector field (nested ``jax.jvp``), plus the floor
-acceleration for outputs relative to the base. Per point and signal: Wk (vertical) / Wd (fore-aft)
+acceleration for outputs relative to the base (vertically, or fore-aft for a signal whose third
+entry is ``"x"``). A fore-aft floor record (``accel_x`` of a measured signal) drives the models
+that have a fore-aft freedom (``base_axes`` holds "x", the seat); a vertical-only model (the foam
+block) is not driven by it, which the Dataset's ``fore_aft_input`` attribute says. Per point and
+signal: Wk (vertical) / Wd (fore-aft)
 weighted r.m.s., MTVV, VDV and crest factor; SEAT (r.m.s. and VDV forms, ISO 10326-1) and the
 spectral shortcut ``SEAT_linear`` of the model linearized about equilibrium.
 """
@@ -49,6 +53,7 @@ class RideOptions(eqx.Module):
     lead: int = eqx.field(static=True)
     settings: SteadyStateSettings = eqx.field(static=True)
     max_steps: int = eqx.field(static=True)
+    relative_x: tuple[float, ...] = eqx.field(static=True, default=())
 
 
 def output_accelerations(model: SteadyStateModel, drive, aux, picks, t, y) -> jax.Array:
@@ -71,11 +76,15 @@ def output_accelerations(model: SteadyStateModel, drive, aux, picks, t, y) -> ja
 def ride_one(model: SteadyStateModel, floor: jax.Array, opt: RideOptions):
     """One ride: (absolute accelerations (k, n) in m/s², linearized ones (k, n), status, steps).
 
-    ``floor`` holds ``lead + n`` vertical floor samples (m/s²) at ``1/fs`` spacing."""
+    ``floor`` holds ``lead + n`` vertical floor samples (m/s²) at ``1/fs`` spacing, or (2, lead + n):
+    the vertical and the fore-aft floor samples."""
     aux = model.prepare()
     y0 = model.initial_state(aux)
     dt = 1.0 / opt.fs
-    drive = SampledSignal(floor, dt)
+    floor_x = None
+    if floor.ndim == 2:
+        floor, floor_x = floor[0], floor[1]
+    drive = SampledSignal(floor, dt, floor_x)
     n = floor.shape[-1] - opt.lead
     ts = (opt.lead + jnp.arange(n)) * dt
     s = opt.settings
@@ -97,7 +106,14 @@ def ride_one(model: SteadyStateModel, floor: jax.Array, opt: RideOptions):
     acc = jax.vmap(lambda t, y: output_accelerations(model, drive, aux, opt.picks, t, y))(ts, sol.ys)
     rel = jnp.asarray(opt.relative)
     acc = acc.T + rel[:, None] * floor[None, opt.lead :]
-    lin = linear_response(model, floor[opt.lead :], opt.fs, opt.picks, rel, aux)
+    if floor_x is None or "x" not in model.base_axes:
+        lin = linear_response(model, floor[opt.lead :], opt.fs, opt.picks, rel, aux)
+    else:
+        rel_x = jnp.asarray(opt.relative_x or (0.0,) * len(opt.picks))
+        acc = acc + rel_x[:, None] * floor_x[None, opt.lead :]
+        lin = linear_response(
+            model, floor[opt.lead :], opt.fs, opt.picks, rel, aux, floor_x[opt.lead :], rel_x
+        )
     code = jnp.where(
         sol.result == diffrax.RESULTS.successful,
         int(Status.OK),
@@ -161,10 +177,11 @@ def _options(setup: Setup, spec: RunSpec, sig: FloorSignals):
     names = setup.output_names
     rides = setup.ride_signals()
     picks = tuple(names.index(out) for _, out, _ in rides)
-    relative = tuple(1.0 if rel else 0.0 for _, _, rel in rides)
+    relative = tuple(1.0 if rel is True or rel == "z" else 0.0 for _, _, rel in rides)
+    relative_x = tuple(1.0 if rel == "x" else 0.0 for _, _, rel in rides)
     settings = steady_settings(spec)
     steps = max(settings.max_steps, 8 * sig.accel_z.shape[-1])
-    return rides, RideOptions(picks, relative, sig.fs, sig.lead, settings, steps)
+    return rides, RideOptions(picks, relative, sig.fs, sig.lead, settings, steps, relative_x)
 
 
 def ride(setup: Setup, spec: RunSpec, out: Path | None, show: bool) -> xr.Dataset:
@@ -178,10 +195,21 @@ def ride(setup: Setup, spec: RunSpec, out: Path | None, show: bool) -> xr.Datase
     idx = np.arange(n_m * n_exc)
     models = jax.tree.map(lambda x: x[idx // n_exc], models_m)
     floors = sig.accel_z[idx % n_exc]
+    driven_x = sig.accel_x is not None and "x" in setup.model_class.base_axes
+    # (points, 2, samples): the vertical and the fore-aft floor records of every point
+    inputs = np.stack([floors, sig.accel_x[idx % n_exc]], 1) if driven_x else floors
     rides, opt = _options(setup, spec, sig)
-    flat, _ = run_chunks(spec, models, floors, RideKernel(opt, sig.n), out, show)
+    flat, _ = run_chunks(spec, models, inputs, RideKernel(opt, sig.n), out, show)
     grid = {**mgrid, **sig.grid}
-    return ride_dataset(spec, grid, sig, floors[:, sig.lead :], rides, flat, t0)
+    ds = ride_dataset(spec, grid, sig, floors[:, sig.lead :], rides, flat, t0)
+    if sig.accel_x is not None:
+        ds.attrs["fore_aft_input"] = (
+            "floor_accel_x drives the model fore-aft (its seat frame moves with the floor)"
+            if driven_x
+            else f"floor_accel_x is stored but does not drive model = {setup.model!r}: it has no "
+            "fore-aft freedom (vertical input only)"
+        )
+    return ds
 
 
 def ride_dataset(spec, grid, sig: FloorSignals, floors, rides, flat, t0) -> xr.Dataset:
@@ -242,6 +270,10 @@ def ride_dataset(spec, grid, sig: FloorSignals, floors, rides, flat, t0) -> xr.D
 def _docs(rides) -> list[str]:
     out = ["vertical floor acceleration"]
     for name, output, rel in rides:
-        base = " plus the floor acceleration" if rel else ""
+        base = ""
+        if rel is True or rel == "z":
+            base = " plus the floor acceleration"
+        elif rel == "x":
+            base = " plus the fore-aft floor acceleration"
         out.append(f"absolute acceleration {name}: d2/dt2 of output '{output}'{base}")
     return out

@@ -147,8 +147,10 @@ class Setup(eqx.Module):
         coords = {} if one else self.output_coords()
         return head, {}, coords
 
-    def ride_signals(self) -> tuple[tuple[str, str, bool], ...]:
-        """The ride's acceleration signals: (name, model output, relative to the base vertically).
+    def ride_signals(self) -> tuple[tuple[str, str, bool | str], ...]:
+        """The ride's acceleration signals: (name, model output, relative to the base): the third
+        entry is True (or "z") for an output measured relative to the base vertically, "x"
+        relative to it fore-aft (the floor's fore-aft acceleration is added), False for neither.
 
         The first must be ``seat_accel_z`` (under the ischial region; SEAT uses it). The default
         takes the model's first output in m, relative to the base; override it to add, e.g.,

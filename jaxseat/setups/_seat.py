@@ -298,10 +298,10 @@ class SeatSetup(FoamModelSetup):
 
     def ride_signals(self) -> tuple[tuple[str, str, bool], ...]:
         """H-point (seat), hip fore-aft (backrest) and neck accelerations; seat-frame outputs,
-        the frame moving vertically with the floor."""
+        the frame moving with the floor (vertically, and fore-aft under a fore-aft record)."""
         return (
             ("seat_accel_z", "hip_z", True),
-            ("backrest_accel_x", "hip_x", False),
+            ("backrest_accel_x", "hip_x", "x"),
             ("neck_accel_z", "neck_z", True),
         )
 
