@@ -162,3 +162,85 @@ def test_fore_aft_floor_signal_drives_the_seat(paper_seat):
     vf_c, o_c = out(model, ConstantDrive(jnp.zeros(()), jnp.asarray(2.0)))
     np.testing.assert_allclose(np.asarray(vf), np.asarray(vf_c), rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(np.asarray(o), np.asarray(o_c), rtol=1e-12, atol=1e-9)
+
+
+def _fake_fore_aft_response(model: SeatOccupant, accel=0.5):
+    """SeatSetup's frequency-response layout under ``excitation.axis = "x"`` from synthetic
+    harmonic coefficients (no solve)."""
+    from jaxseat.setups._seat import SeatSetup
+
+    spec = load_config(
+        {
+            "model": "seat_occupant",
+            "excitation": {"accel_g": 0.05, "axis": "x"},
+            "sweep": {"freq_hz": [4.0, 6.0], "harmonics": 2},
+        }
+    )
+    rng = np.random.default_rng(0)
+    n_out = len(model.output_names)
+    coeffs = rng.standard_normal((1, 2, n_out, 3)) + 1j * rng.standard_normal((1, 2, n_out, 3))
+    models = jax.tree.map(lambda x: jnp.asarray(x)[None], model)
+    return coeffs, SeatSetup().response_variables(spec, {}, coeffs, np.asarray(accel), models)
+
+
+def test_fore_aft_frequency_response_layout():
+    # default coverage of the slow harmonic-balance test below (same response_variables path)
+    model = SeatOccupant(Occupant(head=True))
+    coeffs, (head, _, _) = _fake_fore_aft_response(model)
+    idx = {n: i for i, n in enumerate(model.output_names)}
+    omega = 2 * np.pi * np.array([4.0, 6.0])
+    x1, xdd1 = 1j * 0.5 / omega**2, -1j * 0.5
+    am = head["apparent_mass_fore_aft"]
+    assert am.attrs["units"] == "kg" and "fore-aft" in am.attrs["long_name"]
+    np.testing.assert_allclose(am.values, np.abs(coeffs[..., idx["force_x"], 1] / xdd1), rtol=1e-14)
+    sth = coeffs[..., idx["head_x"], 1]
+    np.testing.assert_allclose(head["sth_fore_aft"].values, np.abs((sth + x1) / x1), rtol=1e-14)
+    np.testing.assert_allclose(head["sth_vertical"].values, np.abs(coeffs[..., idx["head_z"], 1] / x1))
+    assert "cross-axis" in head["sth_vertical"].attrs["long_name"]
+    assert "apparent_mass" not in head and "sth_vertical_neck" not in head  # vertical-input only
+    pm = head["point_motion"].values  # absolute along x, relative = absolute along z
+    np.testing.assert_allclose(pm[..., 1, 0], np.abs(coeffs[..., idx["hip_x"], 1] + x1), rtol=1e-14)
+    np.testing.assert_allclose(pm[..., 1, 1], np.abs(coeffs[..., idx["hip_z"], 1]), rtol=1e-14)
+
+
+@pytest.mark.slow  # ~3 min; the default suite covers it by test_fore_aft_frequency_response_layout
+def test_harmonic_balance_fore_aft_apparent_mass_matches_the_linear_one():
+    from jaxseat.setups import get_setup
+    from jaxseat.setups._base import model_parameters, point_values
+
+    cfg = {
+        "model": "seat_occupant",
+        "excitation": {"accel_g": 0.001, "axis": "x"},
+        "sweep": {"freq_hz": [2.0, 5.0], "harmonics": 1, "method": "harmonic_balance"},
+        "run": {"progress": False},
+    }
+    ds = jaxseat.run(cfg)
+    spec = load_config(cfg)
+    models = get_setup("seat_occupant").build(spec, point_values(spec, model_parameters(spec))[1])
+    model = jax.tree.map(lambda x: x[0], models)
+    lin = np.asarray(eqx.filter_jit(apparent_mass)(model, np.array([2.0, 5.0]), "x"))
+    got = ds.apparent_mass_fore_aft.values.reshape(-1)
+    np.testing.assert_allclose(got, np.abs(lin), rtol=1e-4)  # measured 1.8e-5, 2.3e-6 at 0.001 g
+    assert "apparent_mass" not in ds and "x: fore-aft" in ds.attrs["excitation_axis"]
+
+
+@pytest.mark.slow  # a compiled seat ride; test_fore_aft_floor_signal_drives_the_seat is the default
+def test_seat_ride_with_only_a_fore_aft_floor_moves_the_hip(tmp_path):
+    from jaxseat.io import write_signal_csv
+
+    fs = 100.0
+    t = np.arange(int(3 * fs)) / fs
+    x = 0.5 * np.sin(2 * np.pi * 2.0 * t)
+    write_signal_csv(tmp_path / "floor.csv", t, np.zeros_like(t), x)
+    cfg = {
+        "model": "seat_occupant",
+        "analysis": {"kind": "ride"},
+        "excitation": {"kind": "signal", "file": str(tmp_path / "floor.csv"), "sample_rate": fs},
+        "run": {"progress": False},
+    }
+    ds = jaxseat.run(cfg)
+    assert int(ds.status) == 0
+    back = ds.backrest_accel_x.values
+    assert np.max(np.abs(back)) > 0.1  # the fore-aft floor is no longer ignored
+    assert np.max(np.abs(ds.seat_accel_z.values)) < np.max(np.abs(back))
+    assert "drives the model fore-aft" in ds.attrs["fore_aft_input"]

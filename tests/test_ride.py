@@ -148,3 +148,4 @@ def test_measured_signal_round_trip_through_the_cli(tmp_path):
         np.testing.assert_allclose(ds.floor_accel_z, np.interp(ds.time, t, z), atol=1e-12)
         np.testing.assert_allclose(ds.floor_accel_x, 0.1 * ds.floor_accel_z, atol=1e-12)
         assert int(ds.status) == 0 and 0.5 < float(ds.SEAT) < 2.0
+        assert "does not drive model = 'foam_block'" in ds.attrs["fore_aft_input"]  # said, not ignored
