@@ -244,3 +244,4 @@ def test_seat_ride_with_only_a_fore_aft_floor_moves_the_hip(tmp_path):
     assert np.max(np.abs(back)) > 0.1  # the fore-aft floor is no longer ignored
     assert np.max(np.abs(ds.seat_accel_z.values)) < np.max(np.abs(back))
     assert "drives the model fore-aft" in ds.attrs["fore_aft_input"]
+    assert np.isnan(float(ds.SEAT))  # undefined without vertical floor motion (not inf)

@@ -242,10 +242,12 @@ def ride_dataset(spec, grid, sig: FloorSignals, floors, rides, flat, t0) -> xr.D
     w = data["weighted_rms"].values
     vd = data["vdv"].values
     data["SEAT"] = variable(
-        g, w[..., 1] / w[..., 0], "1", "seat effective amplitude transmissibility, Wk r.m.s."
+        g, _ratio(w[..., 1], w[..., 0]), "1", "seat effective amplitude transmissibility, Wk r.m.s."
     )
-    data["SEAT_vdv"] = variable(g, vd[..., 1] / vd[..., 0], "1", "SEAT from the Wk vibration dose values")
-    lin = unflatten(lin_rms[:, 1] / lin_rms[:, 0], grid)
+    data["SEAT_vdv"] = variable(
+        g, _ratio(vd[..., 1], vd[..., 0]), "1", "SEAT from the Wk vibration dose values"
+    )
+    lin = unflatten(_ratio(lin_rms[:, 1], lin_rms[:, 0]), grid)
     data["SEAT_linear"] = variable(g, lin, "1", "SEAT of the model linearized about its static equilibrium")
     data["status"] = variable(
         g,
@@ -265,6 +267,13 @@ def ride_dataset(spec, grid, sig: FloorSignals, floors, rides, flat, t0) -> xr.D
     ds.attrs["sample_rate_hz"] = sig.fs
     ds.attrs["wall_time_s"] = time.perf_counter() - t0
     return ds
+
+
+def _ratio(num, den):
+    """num / den, NaN where the floor's vertical value is 0 (SEAT is undefined without vertical
+    input, e.g. a fore-aft-only record)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(den > 0, num / np.where(den > 0, den, 1.0), np.nan)
 
 
 def _docs(rides) -> list[str]:
