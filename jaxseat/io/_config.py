@@ -46,6 +46,7 @@ FOAM_KEYS = {
 
 EXCITATION_KINDS = ("harmonic", "signal", "spectrum", "road")
 EXCITATION_AXES = ("z", "x")
+_AXIS_DOC = "kind = 'harmonic': base axis shaken, z vertical or x fore-aft (models with a fore-aft freedom)"
 _SEED = Key("grid_float", 0, "1", lambda x: x >= 0 and float(x).is_integer(), "a non-negative integer")
 EXCITATION_KEYS = {
     "kind": Key(
@@ -59,14 +60,7 @@ EXCITATION_KEYS = {
     "accel_g": Key(
         "grid_float", 0.1, "g (peak base acceleration, g = 9.81 m/s^2)", positive, "> 0", "excitation level"
     ),
-    "axis": Key(
-        "str",
-        "z",
-        "",
-        lambda a: a in EXCITATION_AXES,
-        f"one of {EXCITATION_AXES}",
-        "kind = 'harmonic': base axis shaken, z vertical or x fore-aft (models with a fore-aft freedom)",
-    ),
+    "axis": Key("str", "z", "", EXCITATION_AXES.__contains__, f"one of {EXCITATION_AXES}", _AXIS_DOC),
     "file": Key("str", None, "path to a CSV time_s, accel_z[, accel_x] (s, m/s^2)", doc="kind = 'signal'"),
     "spectrum": Key(
         "str", None, "an EM class (EM1..EM9) or a CSV f_hz, psd", doc="kind = 'spectrum': the floor PSD"
