@@ -43,6 +43,7 @@ def ride_cfg(args, seeds) -> dict:
             "sample_rate": args.fs,
             "seed": list(seeds),
             "lead_in": args.lead_in,
+            "scale": args.scale,
         },
     }
 
@@ -59,6 +60,9 @@ def main():
     p.add_argument("--fs", type=float, default=1000.0)
     p.add_argument("--lead-in", type=float, default=3.0)
     p.add_argument("--seeds", type=int, default=32)
+    # at the full EM6 level the default seat's foam passes its valid strain range within seconds
+    # (the ride stops there, flagged): half the level keeps most 60 s records in range
+    p.add_argument("--scale", type=float, default=0.5)
     p.add_argument("--rtol", type=float, default=1e-6)
     p.add_argument("--atol", type=float, default=1e-8)
     p.add_argument("--repeats", type=int, default=20)
@@ -95,14 +99,16 @@ def main():
     _, t2 = timed(jaxseat.run, ride_cfg(args, [0]))
     print(
         f"one seat ride {args.duration:g} s at {args.fs:g} Hz ({n} samples): first call {t1:.1f} s, "
-        f"compiled {t2:.1f} s; SEAT {float(ds.SEAT):.4f}, steps {int(ds.solver_steps)}",
+        f"compiled {t2:.1f} s; SEAT {float(ds.SEAT):.4f}, steps {int(ds.solver_steps)}, "
+        f"status {int(ds.status)}",
         flush=True,
     )
     seeds = range(args.seeds)
     ds, t3 = timed(jaxseat.run, ride_cfg(args, seeds))
     print(
         f"{args.seeds} seeds in one vmapped call: {t3:.1f} s ({t3 / args.seeds:.2f} s per seed, compile "
-        f"included); SEAT {float(ds.SEAT.mean()):.4f} +- {float(ds.SEAT.std()):.4f}",
+        f"included); SEAT {float(ds.SEAT.mean()):.4f} +- {float(ds.SEAT.std()):.4f} over the "
+        f"{int((ds.status == 0).sum())} rides in range (status 0)",
         flush=True,
     )
 

@@ -178,7 +178,8 @@ def test_continuation_progress_object_sees_every_step_and_changes_nothing():
 
 
 def test_status_enumeration_carries_its_messages():
-    assert [int(s) for s in jaxseat.Status] == [0, 1, 2, 3, 4, 5, 6]
+    assert [int(s) for s in jaxseat.Status] == [0, 1, 2, 3, 4, 5, 6, 7]
+    assert jaxseat.Status(7).message == "left the model's valid range"  # rides only
     assert jaxseat.Status(1).message == "max_steps reached" and jaxseat.Status.STEP_COLLAPSE == 4
     assert jaxseat.STATUS_MEANINGS == {
         0: "ok",

@@ -109,5 +109,6 @@ def test_seat_design_jacobian_matches_central_differences():
     f = np.arange(1, 301) * 0.1
     gc = gradient_check(base, theta_default(), q0, input_psd("EM6", f), f_hz=f)
     assert gc["rel_error_seat"] < 1e-5 and gc["rel_error_zeta"] < 1e-5
-    assert gc["rel_error_max_real_eigenvalue"] < 1e-4  # the stability constraint's derivative
+    # the stability constraint's derivative (here that of the Prony relaxation −α₂: zero)
+    assert gc["abs_error_max_real_eigenvalue"] < 1e-6
     assert gc["grad_zeta"][0] > 0  # thicker cushion foam: the H-point rides higher

@@ -9,6 +9,7 @@ from ._continuation import ContinuationSettings as ContinuationSettings
 from ._continuation import branch_events as branch_events
 from ._continuation import continuation as continuation
 from ._continuation import period_map as period_map
+from ._dense import solve_small as solve_small
 from ._harmonic_balance import HarmonicBalanceOrbit as HarmonicBalanceOrbit
 from ._harmonic_balance import HarmonicBalanceSettings as HarmonicBalanceSettings
 from ._harmonic_balance import harmonic_balance as harmonic_balance

@@ -79,6 +79,10 @@ RIDE_LEAD_IN_S = 3.0  # s of the periodic record run before saving (decay of the
 # contact, so a 23 s ride at full EM6 level can take 10^5-10^6 steps (the default limit is 2e5).
 RIDE_SETTINGS = {"rtol": 1e-6, "atol": 1e-8, "max_steps": 3_000_000}
 RIDE_CHUNK = 1  # seeds per compiled call: no lane waits for the slowest seed, each seed resumable
+# Levels of the verification rides (x the input PSD's r.m.s.). At the full EM6 level the default
+# seat's foam passes the stress law's valid range (strain 0.70) within 20 s in every seed, and such
+# a ride stops there, flagged; half the level stays in range. The shortcut does not depend on it.
+RIDE_SCALES = (1.0, 0.5)
 
 
 def input_psd(name: str, f_hz) -> Float[Array, " F"]:
@@ -248,7 +252,7 @@ def gradient_check(base, theta, q_guess, psd, f_hz=DESIGN_FREQ_HZ, rel_step: flo
 
     fd = central_differences(value, np.asarray(theta), rel_step)
     jac = np.asarray(jac)
-    err = [float(np.linalg.norm(jac[i] - fd[i]) / np.linalg.norm(fd[i])) for i in (0, 1, 4)]
+    err = [float(np.linalg.norm(jac[i] - fd[i]) / np.linalg.norm(fd[i])) for i in (0, 1)]
     return {
         "theta": np.asarray(theta).tolist(),
         "grad_seat": jac[0].tolist(),
@@ -259,14 +263,17 @@ def gradient_check(base, theta, q_guess, psd, f_hz=DESIGN_FREQ_HZ, rel_step: flo
         "rel_error_zeta": err[1],
         "grad_max_real_eigenvalue": jac[4].tolist(),
         "fd_max_real_eigenvalue": fd[4].tolist(),
-        "rel_error_max_real_eigenvalue": err[2],
+        # absolute (1/s per unit of θ): at the default design the largest eigenvalue is the slow
+        # Prony relaxation −α₂ of elements out of contact, which no design variable moves
+        "abs_error_max_real_eigenvalue": float(np.linalg.norm(jac[4] - fd[4])),
         "rel_step": rel_step,
     }
 
 
 # --- verification by the nonlinear ride analysis --------------------------------------------------
-def ride_config(theta, name: str, seeds, duration: float, fs: float, base_foam=None) -> dict:
-    """The ``analysis.kind = "ride"`` config of design θ under input ``name`` (one run, seeds a grid)."""
+def ride_config(theta, name: str, seeds, duration: float, fs: float, base_foam=None, scale=1.0) -> dict:
+    """The ``analysis.kind = "ride"`` config of design θ under input ``name`` (one run, seeds a grid;
+    ``scale``: the level, a list makes it a grid dimension)."""
     k = np.asarray(TABLE1_K if base_foam is None else base_foam.k)
     a = np.asarray(TABLE1_A if base_foam is None else base_foam.a)
     if name in INPUT_CLASSES:
@@ -275,6 +282,7 @@ def ride_config(theta, name: str, seeds, duration: float, fs: float, base_foam=N
         _, road_class, speed = name.split("_")
         exc = {"kind": "road", "road_class": road_class, "speed_kmh": float(speed)}
     exc |= {"duration": duration, "sample_rate": fs, "seed": list(seeds), "lead_in": RIDE_LEAD_IN_S}
+    exc["scale"] = list(scale) if isinstance(scale, (list, tuple)) else float(scale)
     return {
         "model": "seat_occupant",
         "seat": {"damping": float(theta[2]), "foam_thickness": {"bottom": float(theta[0])}},
@@ -295,25 +303,29 @@ def t_interval(x, level: float = 0.95) -> dict:
 
 
 def verify(theta, name: str, seeds, duration: float, fs: float, out=None) -> tuple[dict, xr.Dataset]:
-    """SEAT of design θ from the nonlinear ride over ``seeds``: mean and t-interval over the seeds
-    whose ride succeeded (status 0, finite), with the shortcut on the same records. With ``out`` (a
-    NetCDF path) every seed's ride is written as it finishes and a rerun resumes."""
+    """SEAT of design θ from the nonlinear ride over ``seeds`` at each level of
+    :data:`RIDE_SCALES`: mean and t-interval over the seeds whose ride succeeded (status 0, finite),
+    with the shortcut on the same records. With ``out`` (a NetCDF path) every seed's ride is
+    written as it finishes and a rerun resumes."""
     t0 = time.perf_counter()
-    ds = run(ride_config(theta, name, seeds, duration, fs), out, progress=False)
+    ds = run(ride_config(theta, name, seeds, duration, fs, scale=RIDE_SCALES), out, progress=False)
     wall = time.perf_counter() - t0
-    status = np.atleast_1d(ds["status"].values)
-    ok = (status == 0) & np.isfinite(np.atleast_1d(ds["SEAT"].values))
-    out = {
-        k: t_interval(np.atleast_1d(ds[k].values)[ok]) if ok.sum() > 1 else None
-        for k in ("SEAT", "SEAT_vdv", "SEAT_linear")
-    }
-    out |= {
-        "status": status.tolist(),
-        "seeds_ok": int(ok.sum()),
-        "solver_steps": np.atleast_1d(ds["solver_steps"].values).tolist(),
-        "wall_time_s": wall,
-        "ride_time_per_seed_s": wall / len(seeds),
-    }
+    out: dict = {"wall_time_s": wall, "ride_time_per_seed_s": wall / (len(seeds) * len(RIDE_SCALES))}
+    for level in RIDE_SCALES:
+        d = ds.sel(scale=level)
+        status = np.atleast_1d(d["status"].values)
+        ok = (status == 0) & np.isfinite(np.atleast_1d(d["SEAT"].values))
+        rec = {
+            k: t_interval(np.atleast_1d(d[k].values)[ok]) if ok.sum() > 1 else None
+            for k in ("SEAT", "SEAT_vdv", "SEAT_linear")
+        }
+        rec |= {
+            "status": status.tolist(),
+            "seeds_ok": int(ok.sum()),
+            "seeds_out_of_range": int((status == 7).sum()),
+            "solver_steps": np.atleast_1d(d["solver_steps"].values).tolist(),
+        }
+        out[f"scale_{level:g}"] = rec
     return out, ds
 
 
@@ -397,8 +409,14 @@ def seat_design(
                 theta, name, range(seeds), duration, fs, outdir / f"seat_design_ride_{name}_{label}.nc"
             )
             rec[f"ride_{label}"] = r
-            mean = r["SEAT"]["mean"] if r["SEAT"] else float("nan")
-            log(f"{name} {label}: SEAT {mean:.4f} (time domain, {r['seeds_ok']}/{seeds} seeds ok)", t0)
+            for level in RIDE_SCALES:
+                rr = r[f"scale_{level:g}"]
+                mean = rr["SEAT"]["mean"] if rr["SEAT"] else float("nan")
+                log(
+                    f"{name} {label} at {level:g}x: SEAT {mean:.4f} (time domain, {rr['seeds_ok']}/{seeds} "
+                    f"seeds ok, {rr['seeds_out_of_range']} past the foam range)",
+                    t0,
+                )
         q_after = jnp.asarray(rec["q_after"])
         trans.append(
             [

@@ -30,6 +30,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
+from ...engine._dense import solve_small
 from ...engine._model import G, Harmonic
 from ...foam._law import FoamParams, prony_rate, table1
 from .._foam_contact import FoamContactModel
@@ -306,7 +307,7 @@ class SeatOccupant(SeatGeometry, SeatElements, SeatLinearization, FoamContactMod
         def solve(bvec_eff):
             top = jnp.concatenate([mass, -bvec_eff[:, None]], axis=1)
             bot = jnp.concatenate([bvec, jnp.zeros(1)])[None]
-            sol = jnp.linalg.solve(jnp.concatenate([top, bot]), jnp.concatenate([applied - h, rhs_c[None]]))
+            sol = solve_small(jnp.concatenate([top, bot]), jnp.concatenate([applied - h, rhs_c[None]]))
             return sol[:nq], sol[nq]
 
         qdd, lam = solve(bvec)

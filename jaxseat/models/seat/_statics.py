@@ -25,6 +25,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
+from ...engine._dense import solve_small
 from ...foam._law import FoamParams, elastic_stress
 from ._model import Equilibrium, SeatOccupant, reduced_eigen
 
@@ -148,7 +149,7 @@ def settle(
         # the extra damping enters like an applied force: solve its share on the tangent space
         top = jnp.concatenate([mass, -bvec[:, None]], axis=1)
         bot = jnp.concatenate([bvec, jnp.zeros(1)])[None]
-        extra = jnp.linalg.solve(
+        extra = solve_small(
             jnp.concatenate([top, bot]), jnp.concatenate([-SETTLE_RATE * mass @ qd, jnp.zeros(1)])
         )
         return jnp.concatenate([qd, qdd + extra[:nq]])
