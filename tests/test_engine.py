@@ -268,8 +268,16 @@ def dft(x, n, harmonics):
     return X
 
 
-@pytest.mark.parametrize("j", range(len(NL_FREQS)))
-@pytest.mark.parametrize("i", range(len(NL_POINTS)))
+# The viscoelastic lift-off point at the higher frequency is the slowest scipy reference (~10 s);
+# it runs with the slow tests, its 2 Hz twin [5-0] covers that physics in the default suite.
+NL_CASES = [
+    pytest.param(i, j, id=f"{i}-{j}", marks=[pytest.mark.slow] if (i, j) == (5, 1) else [])
+    for i in range(len(NL_POINTS))
+    for j in range(len(NL_FREQS))
+]
+
+
+@pytest.mark.parametrize("i,j", NL_CASES)
 def test_nonlinear_vs_scipy(nl_grid, i, j):
     mass, level, visco, damping = NL_POINTS[i]
     f = NL_FREQS[j]

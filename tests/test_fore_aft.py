@@ -102,6 +102,8 @@ def test_force_x_is_the_sum_of_the_physical_horizontal_forces(parts):
     assert float(fz) > 100.0  # the vertical force of the same solve carries the weight
 
 
+@pytest.mark.slow  # ~10 s; the vertical path is pinned in the default suite by
+# tests/test_seat_scipy.py::test_driven_trajectory_matches_scipy (an independent numpy twin)
 def test_known_zero_fore_aft_input_leaves_every_output_unchanged(paper_seat):
     model, aux = paper_seat
     rng = np.random.default_rng(0)
@@ -127,7 +129,8 @@ def test_linear_apparent_mass_tends_to_the_supported_mass(paper_seat):
     model, aux = paper_seat
     mass = float(jnp.sum(model.occupant.mass))  # torso + femur + shin: 59.93 kg
     f = jnp.asarray([0.0, 1e-3, 1e-2, 5.0])
-    am = {ax: np.asarray(eqx.filter_jit(apparent_mass)(model, f, ax, aux)) for ax in ("z", "x")}
+    both = eqx.filter_jit(lambda m, a: [apparent_mass(m, f, ax, a) for ax in ("z", "x")])  # one compile
+    am = dict(zip(("z", "x"), (np.asarray(v) for v in both(model, aux)), strict=True))
     for ax, val in am.items():
         dev = np.abs(np.abs(val[:3]) - mass) / mass
         assert dev[0] < 1e-12, ax

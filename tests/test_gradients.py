@@ -54,6 +54,8 @@ def test_integrate_grad_jacfwd_fd():
     assert fwd == pytest.approx(fd, rel=1e-5)
 
 
+@pytest.mark.slow  # ~11 s; the default suite differentiates the transient steady state forward by
+# tests/test_fit.py::test_jacobian_matches_central_differences[transient]
 def test_steady_state_forward_mode_matches_fd():
     fwd = float(jax.jit(jax.jacfwd(_ss_amp))(C0))
     jvp = float(jax.jvp(jax.jit(_ss_amp), (C0,), (1.0,))[1])

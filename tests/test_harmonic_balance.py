@@ -135,6 +135,8 @@ def _amp(c, freq, st, hb):
     return jnp.abs(harmonic_balance(model, drive, st, hb).coeffs[0, 1])
 
 
+@pytest.mark.slow  # ~18 s; tests/test_gradients.py::test_harmonic_balance_grad_jacfwd_fd covers both
+# modes of the implicit-function derivative of harmonic balance in the default suite
 def test_implicit_derivatives_forward_and_reverse_match_finite_differences():
     """d|X_1|/dc and d|X_1|/df of the viscoelastic block (0.1 g, 3.2 Hz): jax.jacfwd and jax.grad
     (through ``lax.while_loop``: only possible because Newton runs on stop-gradient copies) agree

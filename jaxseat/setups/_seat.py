@@ -132,46 +132,54 @@ def _fore_aft_specs(idx: dict) -> list:
     return specs
 
 
-def _fore_aft_ratios(coeffs, x1, xdd1, idx: dict) -> list:
-    """(name, numerator, denominator, unit, description) of the ratios under a fore-aft base
-    excitation x_b: seat-to-head transmissibilities in both axes and the fore-aft apparent mass.
-    The vertical apparent mass (force_z / ẍ_b would be a cross-axis quantity) is left out."""
+# Per excitation axis: the in-line and cross-axis seat-to-head names, the force output, the apparent
+# mass's name and its description, the base-motion symbol.
+_AXES = {
+    "z": (
+        "sth_vertical",
+        "sth_fore_aft",
+        "force_z",
+        "apparent_mass",
+        "vertical force of seat and floor",
+        "z",
+    ),
+    "x": (
+        "sth_fore_aft",
+        "sth_vertical",
+        "force_x",
+        "apparent_mass_fore_aft",
+        "fore-aft force of seat, back and floor",
+        "x_b",
+    ),
+}
+
+
+def _axis_ratios(coeffs, b1, bdd1, idx: dict, axis: str) -> list:
+    """(name, numerator, denominator, unit, description) of the ratios under a base excitation along
+    ``axis`` (base motion b, harmonic 1 ``b1``, its acceleration ``bdd1``): the in-line seat-to-head
+    transmissibility (absolute: plus the base motion), the cross-axis one, the apparent mass along the
+    axis (the cross-axis force would be a cross quantity: left out) and, with a head, the neck's."""
     head = "head_x" in idx
-    hx, hz = ("head_x", "head_z") if head else ("neck_x", "neck_z")
     where = "head centre of mass" if head else "neck"
+    inline, cross, force, am, am_doc, sym = _AXES[axis]
+    ax, cx = ("z", "x") if axis == "z" else ("x", "z")
+    point = ("head_" if head else "neck_") + ax
+    other = ("head_" if head else "neck_") + cx
+    label = "seat-to-head" if axis == "z" else "seat-to-head fore-aft"
     ratios = [
-        (
-            "sth_fore_aft",
-            coeffs[..., idx[hx], 1] + x1,
-            x1,
-            "1",
-            f"seat-to-head fore-aft transmissibility |A_{where},x| / |x_b| (harmonic 1)",
-        ),
-        (
-            "sth_vertical",
-            coeffs[..., idx[hz], 1],
-            x1,
-            "1",
-            f"cross-axis transmissibility |A_{where},z| / |x_b|",
-        ),
-        (
-            "apparent_mass_fore_aft",
-            coeffs[..., idx["force_x"], 1],
-            xdd1,
-            "kg",
-            "fore-aft force of seat, back and floor on the occupant / fore-aft base acceleration",
-        ),
-    ]
+        (inline, coeffs[..., idx[point], 1] + b1, b1, "1",
+         f"{label} transmissibility |A_{where},{ax}| / |{sym}| (harmonic 1)"),
+        (cross, coeffs[..., idx[other], 1], b1, "1",
+         f"cross-axis transmissibility |A_{where},{cx}| / |{sym}|"),
+        (am, coeffs[..., idx[force], 1], bdd1, "kg",
+         f"{am_doc} on the occupant / {'base' if axis == 'z' else 'fore-aft base'} acceleration"),
+    ]  # fmt: skip
     if head:
+        neck = "seat-to-neck" if axis == "z" else "seat-to-neck fore-aft"
         ratios.append(
-            (
-                "sth_fore_aft_neck",
-                coeffs[..., idx["neck_x"], 1] + x1,
-                x1,
-                "1",
-                "seat-to-neck fore-aft transmissibility |A_neck,x| / |x_b| (harmonic 1)",
-            )
-        )
+            (f"{inline}_neck", coeffs[..., idx["neck_" + ax], 1] + b1, b1, "1",
+             f"{neck} transmissibility |A_neck,{ax}| / |{sym}| (harmonic 1)")
+        )  # fmt: skip
     return ratios
 
 
@@ -180,47 +188,10 @@ def _ratio_variables(coeffs, z1, zdd1, d3, idx: dict, axis: str = "z") -> dict:
 
     The seat-to-head transmissibility is taken at the head's centre of mass with a head, else
     at the neck point (the paper's); with a head the neck's is kept as ``sth_vertical_neck``.
-    Under a fore-aft excitation (``axis = "x"``, ``z1``/``zdd1`` then the fore-aft base motion) see
-    :func:`_fore_aft_ratios`; the point motions are absolute along x."""
-    if axis == "x":
-        return _ratio_data(coeffs, z1, d3, idx, _fore_aft_ratios(coeffs, z1, zdd1, idx), 0)
-    head = "head_x" in idx
-    hx, hz = ("head_x", "head_z") if head else ("neck_x", "neck_z")
-    where = "head centre of mass" if head else "neck"
-    ratios = [
-        (
-            "sth_vertical",
-            coeffs[..., idx[hz], 1] + z1,
-            z1,
-            "1",
-            f"seat-to-head transmissibility |A_{where},z| / |z| (harmonic 1)",
-        ),
-        (
-            "sth_fore_aft",
-            coeffs[..., idx[hx], 1],
-            z1,
-            "1",
-            f"cross-axis transmissibility |A_{where},x| / |z|",
-        ),
-        (
-            "apparent_mass",
-            coeffs[..., idx["force_z"], 1],
-            zdd1,
-            "kg",
-            "vertical force of seat and floor on the occupant / base acceleration",
-        ),
-    ]
-    if head:
-        ratios.append(
-            (
-                "sth_vertical_neck",
-                coeffs[..., idx["neck_z"], 1] + z1,
-                z1,
-                "1",
-                "seat-to-neck transmissibility |A_neck,z| / |z| (harmonic 1)",
-            )
-        )
-    return _ratio_data(coeffs, z1, d3, idx, ratios, 1)
+    Under a fore-aft excitation (``axis = "x"``, ``z1``/``zdd1`` then the fore-aft base motion) the
+    names follow the axis (:func:`_axis_ratios`) and the point motions are absolute along x."""
+    ratios = _axis_ratios(coeffs, z1, zdd1, idx, axis)
+    return _ratio_data(coeffs, z1, d3, idx, ratios, 1 if axis == "z" else 0)
 
 
 def _ratio_data(coeffs, b1, d3, idx: dict, ratios: list, along: int) -> dict:
