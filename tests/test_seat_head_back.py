@@ -152,7 +152,7 @@ def test_coordinates_and_outputs_extend_the_default(both):
     assert out.shape == (len(model.output_names),) == (len(model.output_units),)
     g4 = np.asarray(model.points(eq.q + y[:7])[8] - model.points(eq.q)[8])
     np.testing.assert_allclose(out[12:14], g4, atol=1e-15)
-    np.testing.assert_allclose(out[14:], [6e-3, 7e-3], atol=1e-15)
+    np.testing.assert_allclose(out[14:16], [6e-3, 7e-3], atol=1e-15)  # then force_x
 
 
 def test_equilibrium_with_head_and_pivot(both):

@@ -183,12 +183,14 @@ def linear_response(
     """Periodic steady response (absolute accelerations, m/s²) of the linearized model to the
     ``n``-sample floor record ``floor`` (vertical, m/s², taken as one period), bin by bin; with
     ``floor_x`` the fore-aft record adds its response (``relative_x``: 1 per output measured
-    relative to the base fore-aft)."""
+    relative to the base fore-aft). The transmissibility is the modal form (one eigendecomposition:
+    memory O(n·k); a solve per bin would hold an n_state² system per bin, 72 GB for 32 seat records of
+    60 s at 1 kHz)."""
     n = floor.shape[-1]
     f = jnp.arange(n // 2 + 1) * (fs / n)
 
     def part(rec, rel, axis):
-        t = transmissibility(model, f, picks, rel, aux, axis=axis)
+        t = transmissibility(model, f, picks, rel, aux, method="modal", axis=axis)
         if n % 2 == 0:
             t = t.at[:, -1].set(jnp.real(t[:, -1]))
         return jnp.fft.rfft(rec)[None] * t
