@@ -44,6 +44,7 @@ from ._settings import steady_settings
 
 _SOLVERS = {"tsit5": diffrax.Tsit5, "dopri5": diffrax.Dopri5, "dopri8": diffrax.Dopri8}
 WEIGHTING = {"z": "Wk", "x": "Wd"}
+ACCEL_BATCH = 2048  # samples per batch of the output accelerations (bounds the memory of long rides)
 
 
 class RideOptions(eqx.Module):
@@ -108,7 +109,12 @@ def ride_one(model: SteadyStateModel, floor: jax.Array, opt: RideOptions):
         event=diffrax.Event(lambda t, y, args, **kw: ~model.in_valid_range(y, aux)),
         throw=False,
     )
-    acc = jax.vmap(lambda t, y: output_accelerations(model, drive, aux, opt.picks, t, y))(ts, sol.ys)
+    # in batches of samples: all at once, 32 seat records of 60 s at 1 kHz needed 34 GB
+    acc = jax.lax.map(
+        lambda ty: output_accelerations(model, drive, aux, opt.picks, *ty),
+        (ts, sol.ys),
+        batch_size=ACCEL_BATCH,
+    )
     rel = jnp.asarray(opt.relative)
     acc = acc.T + rel[:, None] * floor[None, opt.lead :]
     if floor_x is None or "x" not in model.base_axes:
