@@ -168,22 +168,10 @@ def test_fore_aft_floor_signal_drives_the_seat(paper_seat):
 
 
 def _fake_fore_aft_response(model: SeatOccupant, accel=0.5):
-    """SeatSetup's frequency-response layout under ``excitation.axis = "x"`` from synthetic
-    harmonic coefficients (no solve)."""
-    from jaxseat.setups._seat import SeatSetup
+    """SeatSetup's frequency-response layout under ``excitation.axis = "x"`` (no solve)."""
+    from test_seat_results import _fake_response  # tests/ is on the path (pytest rootdir import)
 
-    spec = load_config(
-        {
-            "model": "seat_occupant",
-            "excitation": {"accel_g": 0.05, "axis": "x"},
-            "sweep": {"freq_hz": [4.0, 6.0], "harmonics": 2},
-        }
-    )
-    rng = np.random.default_rng(0)
-    n_out = len(model.output_names)
-    coeffs = rng.standard_normal((1, 2, n_out, 3)) + 1j * rng.standard_normal((1, 2, n_out, 3))
-    models = jax.tree.map(lambda x: jnp.asarray(x)[None], model)
-    return coeffs, SeatSetup().response_variables(spec, {}, coeffs, np.asarray(accel), models)
+    return _fake_response(model, accel, axis="x")
 
 
 def test_fore_aft_frequency_response_layout():

@@ -78,12 +78,13 @@ def test_mode_labels_of_nan_modes_are_empty():
     ]
 
 
-def _fake_response(model: SeatOccupant, accel=0.5):
-    """SeatSetup's frequency-response layout from synthetic harmonic coefficients."""
+def _fake_response(model: SeatOccupant, accel=0.5, axis: str = "z"):
+    """SeatSetup's frequency-response layout from synthetic harmonic coefficients (no solve), under
+    a base excitation along ``axis``."""
     spec = load_config(
         {
             "model": "seat_occupant",
-            "excitation": {"accel_g": 0.05},
+            "excitation": {"accel_g": 0.05, **({"axis": axis} if axis != "z" else {})},
             "sweep": {"freq_hz": [4.0, 6.0], "harmonics": 2},
         }
     )

@@ -310,7 +310,7 @@ def verify(theta, name: str, seeds, duration: float, fs: float, out=None) -> tup
     t0 = time.perf_counter()
     ds = run(ride_config(theta, name, seeds, duration, fs, scale=RIDE_SCALES), out, progress=False)
     wall = time.perf_counter() - t0
-    out: dict = {"wall_time_s": wall, "ride_time_per_seed_s": wall / (len(seeds) * len(RIDE_SCALES))}
+    result: dict = {"wall_time_s": wall, "ride_time_per_seed_s": wall / (len(seeds) * len(RIDE_SCALES))}
     for level in RIDE_SCALES:
         d = ds.sel(scale=level)
         status = np.atleast_1d(d["status"].values)
@@ -325,8 +325,8 @@ def verify(theta, name: str, seeds, duration: float, fs: float, out=None) -> tup
             "seeds_out_of_range": int((status == 7).sum()),
             "solver_steps": np.atleast_1d(d["solver_steps"].values).tolist(),
         }
-        out[f"scale_{level:g}"] = rec
-    return out, ds
+        result[f"scale_{level:g}"] = rec
+    return result, ds
 
 
 @eqx.filter_jit
