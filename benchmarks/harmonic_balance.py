@@ -8,8 +8,9 @@ mass × level × frequency grid (default 10 × 10 × 100 = 10⁴ points, 1.0–2
 
 - shooting, every point independent (``jit(vmap)`` over the grid, default settings);
 - harmonic balance, every point independent from the equilibrium: ``jaxseat.sweep_grid(...,
-  "independent", method="harmonic_balance")``, two-pass (first pass ≤ 12 Newton iterations, then
-  the failed or unverified points in compacted chunks with retries, homotopies and 2H);
+  "independent", method="harmonic_balance")``, multi-pass (first pass ≤ 12 Newton iterations,
+  then the failed points in compacted chunks: from their nearest converged neighbour at H, then
+  the untrusted ones at 2H, each stage quick first and with retries only where that failed);
 - harmonic balance as up sweeps along the frequency axis (``sweep_grid(..., "up")``, one lane per
   mass × level, each point warm-started from the previous one);
 - the plain-Python scipy ``solve_ivp`` loop of ``foam_block_sweep.py`` (transient plan) on a
@@ -23,8 +24,9 @@ a 1000-point chunk (10 models × 100 frequencies), and the process peak RSS.
 
 Seat (``--seat``): the three-level Fig. 10/12 sweep (0.02, 0.05, 0.1 g, the reproduction's
 frequencies 2–16 Hz in 0.25 Hz steps, 57 per level; ``--seat-freqs`` fewer), up sweep, by HB
-(block elimination through ``SeatOccupant.state_structure``) and by the transient method, in the
-same process; converged counts with reasons; harmonic-1 amplitudes of HB against shooting
+(block elimination through ``SeatOccupant.state_structure``), as one independent HB grid, and by
+the transient method, in the same process (``--floquet`` applies to the seat too); converged
+counts with reasons; harmonic-1 amplitudes of HB against shooting
 (started from the HB orbit, rtol 1e-10) at ``--seat-spots`` frequencies per level.
 
 Machine: the project's 2-core CPU, shared with other jobs; figures are ratios measured in one
@@ -43,6 +45,7 @@ import resource  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 
+import equinox as eqx  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -203,23 +206,30 @@ def seat(args):
         freqs = np.linspace(2.0, 16.0, args.seat_freqs)
     fs = jnp.asarray(freqs)
     st = jaxseat.SteadyStateSettings(harmonics=3)
-    hb = HarmonicBalanceSettings(harmonics=8, samples=64)
+    hb = HarmonicBalanceSettings(harmonics=8, samples=64, floquet=args.floquet)
     mdl = jaxseat.SeatOccupant(q_guess=rep.q)
     n = 3 * fs.shape[0]
     print(f"seat three-level up sweep, {n} points ({fs.shape[0]} frequencies 2-16 Hz per level)")
     out = {}
-    for name, method in (("HB", "harmonic_balance"), ("transient", "transient")):
+    models = jax.tree.map(lambda x: jnp.stack([x] * 3) if eqx.is_array(x) else x, mdl)
+
+    def grid(a):  # the three levels as one independent grid (multi-pass, compacted)
+        out = jaxseat.sweep_grid(models, a, fs, st, "independent", method="harmonic_balance", hb=hb)
+        return jax.tree.map(lambda x: x[:, 0], out)
+
+    for name, method in (("HB", "harmonic_balance"), ("HB independent", None), ("transient", "transient")):
 
         def fn(a, method=method):
             out = jaxseat.sweep(mdl, a, fs, st, "up", method=method, hb=hb)
             return jax.tree.map(lambda x: x[0], out)  # drop the direction axis
 
-        o, t, t_first = timed(jax.jit(jax.vmap(fn)), levels)
+        o, t, t_first = timed(jax.jit(grid if method is None else jax.vmap(fn)), levels)
         out[name] = (o, t)
         print(f"  {name}: {t:.1f} s = {n / t:.2f} steady states/s (first call {t_first:.1f} s)")
         print(f"    {reasons(o)}")
     (o_hb, t_hb), (o_tr, t_tr) = out["HB"], out["transient"]
-    print(f"  ratio HB / transient throughput: {t_tr / t_hb:.1f}x")
+    print(f"  ratio HB up / transient throughput: {t_tr / t_hb:.2f}x")
+    print(f"  ratio HB independent / transient throughput: {t_tr / out['HB independent'][1]:.2f}x")
     a_hb, a_tr = np.abs(np.asarray(o_hb.coeffs[..., 1])), np.abs(np.asarray(o_tr.coeffs[..., 1]))
     scale = np.nanmax(a_tr, axis=1, keepdims=True)
     both = np.asarray(o_hb.converged) & np.asarray(o_tr.converged)

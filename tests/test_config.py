@@ -133,3 +133,50 @@ def test_every_example_config_validates(path):
     spec = load_config(path)
     again = load_config(tomllib.loads(spec.toml()))
     assert again.raw == spec.raw
+
+
+def test_harmonic_balance_table_reaches_the_settings():
+    """Every [harmonic_balance] key is validated and arrives in HarmonicBalanceSettings."""
+    from jaxseat.analyses import harmonic_balance_settings
+
+    table = {
+        "harmonics": 12,
+        "samples": 48,
+        "tol": 1e-8,
+        "max_iterations": 20,
+        "verify": False,
+        "floquet": "hill",
+        "defect_tol": 5e-4,
+        "verify_max_steps": 2000,
+        "line_search": 4,
+        "retry": False,
+        "homotopy": 0,
+        "first_pass_iterations": 6,
+        "refine": False,
+    }
+    cfg = with_("sweep.method", "harmonic_balance")
+    cfg["harmonic_balance"] = table
+    hb = harmonic_balance_settings(load_config(cfg))
+    assert {k: getattr(hb, k) for k in table} == table
+    default = harmonic_balance_settings(load_config(with_("sweep.method", "harmonic_balance")))
+    assert default == jaxseat.engine.HarmonicBalanceSettings()
+
+
+@pytest.mark.parametrize(
+    "key,value,match",
+    [
+        ("floquet", "eig", r"'harmonic_balance\.floquet' must be one of"),
+        ("defect_tol", 0.0, r"'harmonic_balance\.defect_tol' must be > 0"),
+        ("verify_max_steps", 0, r"'harmonic_balance\.verify_max_steps' must be >= 1"),
+        ("homotopy", -1, r"'harmonic_balance\.homotopy' must be >= 0"),
+        ("first_pass_iterations", 0, r"'harmonic_balance\.first_pass_iterations' must be >= 1"),
+        ("refine", "yes", r"'harmonic_balance\.refine' must be true or false"),
+        ("samples", 16, r"'harmonic_balance\.samples' = 16 must exceed 2 x"),
+        ("harmon", 8, r"unknown config key 'harmonic_balance\.harmon'"),
+    ],
+)
+def test_harmonic_balance_table_bad_values(key, value, match):
+    cfg = with_("sweep.method", "harmonic_balance")
+    cfg["harmonic_balance"] = {key: value}
+    with pytest.raises(ConfigError, match=match):
+        load_config(cfg)

@@ -24,11 +24,11 @@ G = 9.81
 
 
 @settings(max_examples=6, deadline=None)
-@given(n=st_.sampled_from([1, 5, 33]), seed=st_.integers(0, 2**31 - 1), k=st_.integers(1, 2))
+@given(n=st_.sampled_from([1, 5, 33, 45]), seed=st_.integers(0, 2**31 - 1), k=st_.integers(1, 2))
 def test_lu_solves_and_gives_the_determinant_sign(n, seed, k):
     """The plain-JAX LU with partial pivoting solves A x = b to roundoff and its sign equals
-    numpy's sign det A (random dense matrices, also with a zero leading pivot; three sizes, as
-    every size compiles anew)."""
+    numpy's sign det A (random dense matrices, also with a zero leading pivot; sizes on both sides of
+    UNROLL_MAX = 40, the unrolled and the looped elimination; every size compiles anew)."""
     rng = np.random.default_rng(seed)
     a = rng.normal(size=(n, n))
     if n > 1:
@@ -68,3 +68,17 @@ def test_truncated_orbit_is_flagged_and_the_independent_sweep_refines_it():
     a, b = np.abs(np.asarray(out.coeffs[0, :, 0, 1])), np.abs(np.asarray(ref.coeffs[:, 0, 1]))
     assert np.max(np.abs(a - b) / b) < 1e-5, a / b - 1
     assert float(np.max(out.period_defect)) < hb.defect_tol
+
+
+def test_neighbour_starts_pick_the_nearest_converged_frequency_of_the_row():
+    """The second pass restarts an unconverged point from the converged point of its own row
+    nearest in frequency (unsorted frequencies; a row with none keeps its own coefficients)."""
+    from jaxseat.engine._hb_sweep import neighbour_starts
+
+    freqs = jnp.asarray([3.0, 1.0, 2.0, 5.0, 4.2])
+    status = jnp.asarray([[5, 0, 5, 6, 5], [5, 5, 5, 5, 5]])  # 6 (unverified) did converge
+    coeffs = jnp.arange(10.0).reshape(2, 5, 1, 1) * jnp.ones((1, 1, 3, 2))
+    got = np.asarray(neighbour_starts(coeffs, status, freqs))[..., 0, 0]
+    # row 0: 3.0 -> 1.0 (|2.0|) vs 5.0 (|2.0|): the lower one; 2.0 -> 1.0; 4.2 -> 5.0
+    assert got[0].tolist() == [1.0, 1.0, 1.0, 3.0, 3.0]
+    assert got[1].tolist() == [5.0, 6.0, 7.0, 8.0, 9.0]

@@ -23,4 +23,5 @@ from ._ride_linear import transmissibility as transmissibility
 from ._ride_signals import floor_signals as floor_signals
 from ._run import run as run
 from ._settings import continuation_settings as continuation_settings
+from ._settings import harmonic_balance_settings as harmonic_balance_settings
 from ._settings import steady_settings as steady_settings

@@ -1,18 +1,24 @@
 """Harmonic-balance steady states in the engine's sweeps (``method = "harmonic_balance"``).
 
-Batches are two-pass, because under ``vmap`` a while loop costs its slowest lane: a hard point
+Batches are multi-pass, because under ``vmap`` a while loop costs its slowest lane: a hard point
 (retries, homotopies, more harmonics) would make every point of the batch pay for it.
 
 1. Every point once, with at most ``hb.first_pass_iterations`` Newton iterations and no retries
    (``independent``), or as the warm-started chain with retries (``up`` / ``down``).
-2. The points that failed (not converged, or converged but over ``hb.defect_tol`` in their
-   period check) are gathered, unconverged ones first, and re-solved in chunks in a while loop,
-   with ``hb.refine`` at 2H harmonics and 2N samples, started from their first-pass coefficients
-   (zero-padded): stage A quickly (the first pass's iteration limit, no retries; chunks of 1/16
-   of the batch, at most 256 lanes), then stage B only where A failed, with all retries and
-   homotopies (chunks of at most 64 lanes). A chunk costs its own slowest lane only; a grid with
-   no failures pays for none. Up/down sweeps use stage A for the points that failed their
-   period check (their retries are part of the chain).
+2. The points that failed are gathered, unconverged ones first, and re-solved in chunks in a
+   while loop; a chunk costs its own slowest lane only, and a grid with no failures pays for none.
+   Each stage is first quick (the first pass's iteration limit, no retries; chunks of 1/16 of the
+   batch, at most 256 lanes), then, only where that failed, with all retries and homotopies
+   (chunks of at most 64 lanes):
+
+   - stage 1 (``independent`` only), at H: the unconverged points, started from the converged
+     point of the same row nearest in frequency (:func:`neighbour_starts`), as a sweep would;
+   - stage 2, with ``hb.refine`` at 2H harmonics and 2N samples: the points still not trusted
+     (mostly converged orbits over ``hb.defect_tol`` in their period check, i.e. truncation),
+     from their own coefficients, zero-padded; its retries only for orbits that converged at H.
+
+   Up/down sweeps use the quick stage 2 for the points that failed their period check (their
+   retries are part of the chain).
 
 A second-pass result replaces the first unless it is worse (the first was converged and the
 second is not). A grid (:func:`hb_independent_grid`) is compacted as a whole, not per model.
@@ -72,15 +78,19 @@ def chunk_size(n: int, most: int = 256) -> int:
     return max(1, min(most, n // 16, n))
 
 
-def redo_points(solve_one, args, starts, first: SteadyState, redo, chunk: int) -> SteadyState:
+def _converged(out: SteadyState) -> jax.Array:
+    return (out.status == STATUS_OK) | (out.status == STATUS_HB_UNVERIFIED)
+
+
+def redo_points(solve_one, args, starts, first, redo, chunk: int):
     """Re-solve the lanes where ``redo`` holds, in compacted chunks of ``chunk`` lanes (module
-    docstring): ``solve_one(*lane_args, start)`` → SteadyState, ``args`` arrays with a leading lane
-    axis, ``starts`` the first-pass state coefficients. Unconverged lanes go first, so the slow
+    docstring): ``solve_one(*lane_args, start)`` → (SteadyState, extra), ``first`` the same pair
+    for every lane (``extra`` e.g. the state coefficients, or None), ``args`` arrays with a leading
+    lane axis, ``starts`` each lane's start coefficients. Unconverged lanes go first, so the slow
     ones (homotopies) share chunks and the quick ones (converged at H, refined at 2H) too."""
     n = redo.shape[0]
     k = chunk
-    conv = (first.status == STATUS_OK) | (first.status == STATUS_HB_UNVERIFIED)
-    key = jnp.where(redo, jnp.where(conv, 1, 0), 2)
+    key = jnp.where(redo, jnp.where(_converged(first[0]), 1, 0), 2)
     order = jnp.argsort(key, stable=True)
     order = jnp.concatenate([order, jnp.zeros((-n) % k, order.dtype)])
     count = jnp.sum(redo)
@@ -90,8 +100,10 @@ def redo_points(solve_one, args, starts, first: SteadyState, redo, chunk: int) -
         pos = j * k + jnp.arange(k)
         sel = order[pos]
         new = jax.vmap(solve_one)(*(a[sel] for a in args), starts[sel])
+        if first[1] is None:
+            new = (new[0], None)
         old = jax.tree.map(lambda x: x[sel], out)
-        use = (pos < count) & _better(old, new)
+        use = (pos < count) & _better(old[0], new[0])
 
         def put(o, nw, ol):
             m = use.reshape((k,) + (1,) * (nw.ndim - 1))
@@ -103,16 +115,37 @@ def redo_points(solve_one, args, starts, first: SteadyState, redo, chunk: int) -
     return out
 
 
+def neighbour_starts(coeffs, status, freqs):
+    """Per point of a (batch, freq) grid: the state coefficients of the converged point of the same
+    row nearest in frequency (its own where it converged, or where no point of its row did). An
+    independent point that failed from the linear response (e.g. in a fold's hysteresis range)
+    is retried from there first: a warm start as in a sweep, at no extra solve."""
+    conv = (status == STATUS_OK) | (status == STATUS_HB_UNVERIFIED)
+    nf = freqs.shape[0]
+    order = jnp.argsort(freqs)
+    fs, cs = freqs[order], conv[:, order]
+    pos = jnp.arange(nf)
+    prev = jax.lax.cummax(jnp.where(cs, pos, -1), axis=1)
+    nxt = jax.lax.cummin(jnp.where(cs, pos, nf), axis=1, reverse=True)
+    d_prev = jnp.where(prev >= 0, fs[pos] - fs[jnp.clip(prev, 0)], jnp.inf)
+    d_next = jnp.where(nxt < nf, fs[jnp.clip(nxt, None, nf - 1)] - fs[pos], jnp.inf)
+    pick = jnp.where(d_prev <= d_next, prev, nxt)
+    pick = jnp.where(jnp.isfinite(jnp.minimum(d_prev, d_next)), pick, pos)  # no converged point
+    src = jnp.zeros_like(order).at[order].set(pos)  # grid position -> sorted position
+    chosen = order[jnp.take_along_axis(pick, src[None, :].repeat(pick.shape[0], 0), axis=1)]
+    return jnp.take_along_axis(coeffs, chosen[:, :, None, None], axis=1)
+
+
 def _first_pass_settings(hb: HarmonicBalanceSettings) -> HarmonicBalanceSettings:
     it = min(hb.max_iterations, hb.first_pass_iterations)
     return dataclasses.replace(hb, retry=False, homotopy=0, max_iterations=it)
 
 
-def _second_solver(settings, hb, quick: bool):
-    """solve_one(model, aux, accel, freq, start) of the second pass, in the SteadyState layout:
-    ``quick`` (stage A) without retries and with the first pass's iteration limit, else (stage
-    B) with all retries and homotopies."""
-    hb2 = second_pass_settings(hb)
+def _second_solver(settings, hb, quick: bool, refine: bool = True):
+    """solve_one(model, aux, accel, freq, start) → (SteadyState, state coefficients) of the second
+    pass: at 2H and 2N where ``refine`` and ``hb.refine``; ``quick`` without retries and with the
+    first pass's iteration limit, else with all retries and homotopies."""
+    hb2 = second_pass_settings(hb) if refine else hb
     if quick:
         hb2 = _first_pass_settings(hb2)
 
@@ -120,15 +153,28 @@ def _second_solver(settings, hb, quick: bool):
         y_eq = equilibrium_coeffs(model.initial_state(aux), hb2.harmonics)
         y_s = pad_harmonics(y_s, hb2.harmonics)
         y_s = jnp.where(jnp.all(jnp.isfinite(y_s)), y_s, y_eq)
-        return harmonic_balance(
-            model, Harmonic(f, accel), settings, hb2, aux=aux, start=y_s
-        ).to_steady_state()
+        o = harmonic_balance(model, Harmonic(f, accel), settings, hb2, aux=aux, start=y_s)
+        return o.to_steady_state(), o.state_coeffs
 
     return one
 
 
+CACHE_LANES = 256  # lanes per first-pass batch on one CPU device (see _map_rows)
+
+
+def _map_rows(fn, xs, rows: int, per_row: int):
+    """``jax.vmap(fn)(*xs)`` over the rows of a grid; on a single CPU device in batches of about
+    :data:`CACHE_LANES` lanes (``lax.map``), whose Newton working set stays in cache: the vmap of
+    all 10⁴ foam-block lanes at once streamed every elimination step through memory, 1.8× slower
+    per iteration. Accelerators and sharded runs keep the one wide vmap."""
+    batch = max(1, CACHE_LANES // per_row)
+    if jax.default_backend() != "cpu" or jax.device_count() > 1 or rows <= batch:
+        return jax.vmap(fn)(*xs)
+    return jax.lax.map(lambda x: fn(*x), xs, batch_size=batch)
+
+
 def hb_independent_grid(models, accels, freqs, settings, hb: HarmonicBalanceSettings | None = None):
-    """Independent two-pass sweep (module docstring) over a batch of models and levels, the second
+    """Independent multi-pass sweep (module docstring) over a batch of models and levels, the second
     pass compacted over the whole (batch × frequency) grid (``sweep`` uses it with a batch of
     one). Leaves have leading dims (batch, direction = 1, freq)."""
     hb = HarmonicBalanceSettings() if hb is None else hb
@@ -143,10 +189,14 @@ def hb_independent_grid(models, accels, freqs, settings, hb: HarmonicBalanceSett
 
         return jax.vmap(point)(freqs)
 
-    first, coeffs = jax.vmap(row)(models, accels)
-    b, nf = first.status.shape
-    flat = jax.tree.map(lambda x: x.reshape((b * nf,) + x.shape[2:]), (first, coeffs))
-    quick, full = _second_solver(settings, hb, True), _second_solver(settings, hb, False)
+    b, nf = accels.shape[0], freqs.shape[0]
+    first, coeffs = _map_rows(row, (models, accels), b, nf)
+    starts = neighbour_starts(coeffs, first.status, freqs)
+
+    def flat(x):
+        return x.reshape((b * nf,) + x.shape[2:])
+
+    first, coeffs, starts = jax.tree.map(flat, (first, coeffs, starts))
 
     def lane(solver):
         def one(i, f, y_s):
@@ -156,9 +206,22 @@ def hb_independent_grid(models, accels, freqs, settings, hb: HarmonicBalanceSett
         return one
 
     args = (jnp.arange(b * nf), jnp.tile(freqs, b))
-    first = flat[0]
-    out = redo_points(lane(quick), args, flat[1], first, first.status != STATUS_OK, chunk_size(b * nf))
-    out = redo_points(lane(full), args, flat[1], out, out.status != STATUS_OK, chunk_size(b * nf, 64))
+    # Stage 1, at H: the unconverged points from their nearest converged neighbour, quickly, then
+    # what still fails with all retries.
+    ch, ch_full = chunk_size(b * nf), chunk_size(b * nf, 64)
+    for quick, size in ((True, ch), (False, ch_full)):
+        stage1 = lane(_second_solver(settings, hb, quick, refine=False))
+        out, coeffs = redo_points(stage1, args, starts, (first, coeffs), ~_converged(first), size)
+        first = out
+    if hb.refine:
+        # Stage 2, at 2H: whatever is not trusted from its own coefficients, quickly; then with all
+        # retries only the orbits that converged at H (truncation: over defect_tol). A point that
+        # no retry converged at H is left flagged: at 2H the retries cost 4-8 times as much and
+        # rescued 3 of 32 such points of the foam-block grid (11 s of its 55 s).
+        quick, full = lane(_second_solver(settings, hb, True)), lane(_second_solver(settings, hb, False))
+        conv_h = _converged(out)
+        out, _ = redo_points(quick, args, coeffs, (out, None), out.status != STATUS_OK, ch)
+        out, _ = redo_points(full, args, coeffs, (out, None), (out.status != STATUS_OK) & conv_h, ch_full)
     return jax.tree.map(lambda x: x.reshape((b, 1, nf) + x.shape[1:]), out)
 
 
@@ -193,6 +256,12 @@ def hb_sweep(
         return out
     redo = out.status == STATUS_HB_UNVERIFIED
     second = _second_solver(settings, hb, True)
-    return redo_points(
-        lambda f, y: second(model, aux, accel, f, y), (freqs,), coeffs, out, redo, chunk_size(redo.size)
+    out, _ = redo_points(
+        lambda f, y: second(model, aux, accel, f, y),
+        (freqs,),
+        coeffs,
+        (out, None),
+        redo,
+        chunk_size(redo.size),
     )
+    return out

@@ -103,7 +103,7 @@ def sweep(
     settings = SteadyStateSettings() if settings is None else settings
     labels = direction_labels(direction)
     if direction == "independent" and method == "harmonic_balance":
-        # two-pass batch (a hard point costs its own chunk only); it prepares the model itself
+        # multi-pass batch (a hard point costs its own chunk only); it prepares the model itself
         from ._hb_sweep import hb_independent_grid
 
         one = jax.tree.map(lambda x: x[None] if eqx.is_array(x) else x, model)

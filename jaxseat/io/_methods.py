@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from ..engine._harmonic_balance import FLOQUET_METHODS as FLOQUET
 from ._schema import ConfigError, Key, nonneg, positive, section
 
 METHODS = ("transient", "shooting", "harmonic_balance")
@@ -25,6 +26,36 @@ HARMONIC_BALANCE_KEYS = {
     "tol": Key("float", 1e-9, "relative", lambda x: x > 0, "> 0", "Newton tolerance on the balance residual"),
     "max_iterations": Key("int", 30, "", lambda n: n >= 1, ">= 1", "Newton iterations per attempt"),
     "verify": Key("bool", True, "", None, "", "integrate one period from each orbit (period_defect)"),
+    "floquet": Key(
+        "str",
+        "monodromy",
+        "",
+        lambda s: s in FLOQUET,
+        f"one of {FLOQUET}",
+        "Floquet multipliers: one monodromy period, Hill's eigenvalues, or none",
+    ),
+    "defect_tol": Key(
+        "float",
+        1e-3,
+        "relative",
+        lambda x: x > 0,
+        "> 0",
+        "largest period_defect of a trusted orbit (else status 6)",
+    ),
+    "verify_max_steps": Key(
+        "int", 4096, "steps", lambda n: n >= 1, ">= 1", "step limit of the verification / monodromy period"
+    ),
+    "line_search": Key(
+        "int", 8, "halvings", nonneg, ">= 0", "step halvings of the line search per iteration"
+    ),
+    "retry": Key(
+        "bool", True, "", None, "", "sweeps: retry a failed or unstable warm start from equilibrium"
+    ),
+    "homotopy": Key("int", 4, "levels", nonneg, ">= 0", "levels of each fallback homotopy (0: none)"),
+    "first_pass_iterations": Key(
+        "int", 12, "", lambda n: n >= 1, ">= 1", "Newton iterations of a batch's first pass (no retries)"
+    ),
+    "refine": Key("bool", True, "", None, "", "second pass of a batch at 2H harmonics and 2N samples"),
 }
 
 
