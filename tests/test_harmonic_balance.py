@@ -217,15 +217,19 @@ def test_sweeps_in_every_direction_match_shooting_through_the_hysteresis():
     assert np.max(np.abs(a[0] - a[1]) / a[0]) > 0.1  # the two directions differ: hysteresis
     assert np.max(np.asarray(both.period_defect)) < 1e-3  # H = 10 truncation at 0.02 m amplitude
     assert int(np.asarray(both.harmonics_used).min()) == 10 and float(np.max(both.hb_residual)) < 1e-8
-    # Outside the hysteresis range the independent sweep finds the up sweep's orbit. Its points
-    # failed the fast first pass (at most 12 iterations from the equilibrium) and were re-solved at
-    # 2H = 20, so they are compared with shooting's up sweep, which they match to ~1e-8 (H = 10
-    # truncation puts the up sweep itself 4e-6 from shooting here).
+    # Outside the hysteresis range the independent sweep finds the up sweep's orbit. Points that
+    # failed the fast first pass were re-solved from their nearest converged neighbour at H = 10
+    # (then they equal the HB up sweep to Newton's tolerance) or at 2H = 20 (then they match
+    # shooting to ~1e-8; H = 10 truncation puts the up sweep itself 4e-6 from shooting here).
     a_ind = np.abs(np.asarray(ind.coeffs[0, :, 0, 1]))
     outside = np.asarray((freqs < 3.09) | (freqs > 3.27))
     ok = np.asarray(ind.status[0]) == STATUS_OK
+    h_used = np.asarray(ind.harmonics_used[0])
     assert ok[outside].sum() >= outside.sum() - 1
-    assert np.max(np.abs(a_ind - b[0])[outside & ok] / b[0][outside & ok]) < 1e-7
+    for h, ref in ((10, a[0]), (20, b[0])):
+        sel = outside & ok & (h_used == h)
+        assert np.max(np.abs(a_ind - ref)[sel] / ref[sel], initial=0.0) < 1e-7, h
+    assert set(h_used[outside & ok]) <= {10, 20}
 
 
 def test_continuation_finds_the_folds_of_fig_8c():

@@ -15,7 +15,7 @@ Batches are multi-pass, because under ``vmap`` a while loop costs its slowest la
      point of the same row nearest in frequency (:func:`neighbour_starts`), as a sweep would;
    - stage 2, with ``hb.refine`` at 2H harmonics and 2N samples: the points still not trusted
      (mostly converged orbits over ``hb.defect_tol`` in their period check, i.e. truncation),
-     from their own coefficients, zero-padded; its retries only for orbits that converged at H.
+     from their own coefficients, zero-padded.
 
    Up/down sweeps use the quick stage 2 for the points that failed their period check (their
    retries are part of the chain).
@@ -165,8 +165,8 @@ CACHE_LANES = 256  # lanes per first-pass batch on one CPU device (see _map_rows
 def _map_rows(fn, xs, rows: int, per_row: int):
     """``jax.vmap(fn)(*xs)`` over the rows of a grid; on a single CPU device in batches of about
     :data:`CACHE_LANES` lanes (``lax.map``), whose Newton working set stays in cache: the vmap of
-    all 10⁴ foam-block lanes at once streamed every elimination step through memory, 1.8× slower
-    per iteration. Accelerators and sharded runs keep the one wide vmap."""
+    all 10⁴ foam-block lanes at once streamed every elimination step through memory (1.9 s against
+    1.1 s per Newton iteration). Accelerators and sharded runs keep the one wide vmap."""
     batch = max(1, CACHE_LANES // per_row)
     if jax.default_backend() != "cpu" or jax.device_count() > 1 or rows <= batch:
         return jax.vmap(fn)(*xs)
@@ -214,14 +214,11 @@ def hb_independent_grid(models, accels, freqs, settings, hb: HarmonicBalanceSett
         out, coeffs = redo_points(stage1, args, starts, (first, coeffs), ~_converged(first), size)
         first = out
     if hb.refine:
-        # Stage 2, at 2H: whatever is not trusted from its own coefficients, quickly; then with all
-        # retries only the orbits that converged at H (truncation: over defect_tol). A point that
-        # no retry converged at H is left flagged: at 2H the retries cost 4-8 times as much and
-        # rescued 3 of 32 such points of the foam-block grid (11 s of its 55 s).
+        # Stage 2, at 2H: whatever is not trusted from its own coefficients, quickly, then with all
+        # retries (some orbits need 2H to converge at all, not only to pass the period check).
         quick, full = lane(_second_solver(settings, hb, True)), lane(_second_solver(settings, hb, False))
-        conv_h = _converged(out)
         out, _ = redo_points(quick, args, coeffs, (out, None), out.status != STATUS_OK, ch)
-        out, _ = redo_points(full, args, coeffs, (out, None), (out.status != STATUS_OK) & conv_h, ch_full)
+        out, _ = redo_points(full, args, coeffs, (out, None), out.status != STATUS_OK, ch_full)
     return jax.tree.map(lambda x: x.reshape((b, 1, nf) + x.shape[1:]), out)
 
 
