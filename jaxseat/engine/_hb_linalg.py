@@ -142,24 +142,16 @@ def lu_factor(a: Float[Array, "n n"]):
     if n <= UNROLL_MAX:
         return _lu_unrolled(a)
 
-    # Row swaps and the column update as masked selects: under vmap a per-lane gather of the whole
-    # matrix (a[swap]) or a scatter into column k costs several times the rank-1 update itself.
     def body(k, c):
         a, perm, sign = c
-        col = jax.lax.dynamic_index_in_dim(a, k, axis=1, keepdims=False)
-        p = jnp.argmax(jnp.where(rows >= k, jnp.abs(col), -1.0))
-        at_k, at_p = rows == k, rows == p
-        row_k = jax.lax.dynamic_index_in_dim(a, k, axis=0, keepdims=False)
-        row_p = jnp.sum(jnp.where(at_p[:, None], a, 0.0), axis=0)
-        a = jnp.where(at_k[:, None], row_p, jnp.where(at_p[:, None], row_k, a))
-        perm_p = jnp.sum(jnp.where(at_p, perm, 0))
-        perm = jnp.where(at_k, perm_p, jnp.where(at_p, perm[k], perm))
+        p = jnp.argmax(jnp.where(rows >= k, jnp.abs(a[:, k]), -1.0))
+        swap = jnp.where(rows == k, p, jnp.where(rows == p, k, rows))
+        a, perm = a[swap], perm[swap]
         sign = jnp.where(p != k, -sign, sign)
-        col = jnp.where(at_k, row_p[k], jnp.where(at_p, row_k[k], col))
         below = rows > k
-        lk = jnp.where(below, col / row_p[k], 0.0)
-        a = a - lk[:, None] * jnp.where(below, row_p, 0.0)[None, :]
-        a = jnp.where(below[:, None] & at_k[None, :], lk[:, None], a)
+        lk = jnp.where(below, a[:, k] / a[k, k], 0.0)
+        a = a - jnp.outer(lk, jnp.where(below, a[k], 0.0))
+        a = a.at[:, k].set(jnp.where(below, lk, a[:, k]))
         return a, perm, sign
 
     return jax.lax.fori_loop(0, n, body, (a, rows, jnp.ones((), a.dtype)))
@@ -170,7 +162,7 @@ UNROLL_MAX = 40  # lu_factor unrolls the elimination up to this size (the progra
 
 def _lu_unrolled(a):
     """:func:`lu_factor` unrolled over the static size: each step updates only the trailing
-    submatrix (static slices), about a third of the masked loop's work, fused by XLA."""
+    submatrix (static slices), where the loop updates the whole matrix at every step."""
     n = a.shape[-1]
     perm = jnp.arange(n)
     sign = jnp.ones((), a.dtype)

@@ -68,9 +68,7 @@ def second_pass_settings(hb: HarmonicBalanceSettings) -> HarmonicBalanceSettings
 
 def _better(first: SteadyState, second: SteadyState) -> jax.Array:
     """Per point: keep the second-pass result (unless it lost a converged first result)."""
-    first_conv = (first.status == STATUS_OK) | (first.status == STATUS_HB_UNVERIFIED)
-    second_conv = (second.status == STATUS_OK) | (second.status == STATUS_HB_UNVERIFIED)
-    return second_conv | ~first_conv
+    return _converged(second.status) | ~_converged(first.status)
 
 
 def chunk_size(n: int, most: int = 256) -> int:
@@ -78,8 +76,9 @@ def chunk_size(n: int, most: int = 256) -> int:
     return max(1, min(most, n // 16, n))
 
 
-def _converged(out: SteadyState) -> jax.Array:
-    return (out.status == STATUS_OK) | (out.status == STATUS_HB_UNVERIFIED)
+def _converged(status: jax.Array) -> jax.Array:
+    """Newton converged (status OK, or converged but over ``defect_tol``)."""
+    return (status == STATUS_OK) | (status == STATUS_HB_UNVERIFIED)
 
 
 def redo_points(solve_one, args, starts, first, redo, chunk: int):
@@ -90,7 +89,7 @@ def redo_points(solve_one, args, starts, first, redo, chunk: int):
     ones (homotopies) share chunks and the quick ones (converged at H, refined at 2H) too."""
     n = redo.shape[0]
     k = chunk
-    key = jnp.where(redo, jnp.where(_converged(first[0]), 1, 0), 2)
+    key = jnp.where(redo, jnp.where(_converged(first[0].status), 1, 0), 2)
     order = jnp.argsort(key, stable=True)
     order = jnp.concatenate([order, jnp.zeros((-n) % k, order.dtype)])
     count = jnp.sum(redo)
@@ -120,7 +119,7 @@ def neighbour_starts(coeffs, status, freqs):
     row nearest in frequency (its own where it converged, or where no point of its row did). An
     independent point that failed from the linear response (e.g. in a fold's hysteresis range)
     is retried from there first: a warm start as in a sweep, at no extra solve."""
-    conv = (status == STATUS_OK) | (status == STATUS_HB_UNVERIFIED)
+    conv = _converged(status)
     nf = freqs.shape[0]
     order = jnp.argsort(freqs)
     fs, cs = freqs[order], conv[:, order]
@@ -209,10 +208,10 @@ def hb_independent_grid(models, accels, freqs, settings, hb: HarmonicBalanceSett
     # Stage 1, at H: the unconverged points from their nearest converged neighbour, quickly, then
     # what still fails with all retries.
     ch, ch_full = chunk_size(b * nf), chunk_size(b * nf, 64)
+    out = first
     for quick, size in ((True, ch), (False, ch_full)):
         stage1 = lane(_second_solver(settings, hb, quick, refine=False))
-        out, coeffs = redo_points(stage1, args, starts, (first, coeffs), ~_converged(first), size)
-        first = out
+        out, coeffs = redo_points(stage1, args, starts, (out, coeffs), ~_converged(out.status), size)
     if hb.refine:
         # Stage 2, at 2H: whatever is not trusted from its own coefficients, quickly, then with all
         # retries (some orbits need 2H to converge at all, not only to pass the period check).
