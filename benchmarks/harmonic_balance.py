@@ -206,10 +206,13 @@ def seat(args):
         freqs = np.linspace(2.0, 16.0, args.seat_freqs)
     fs = jnp.asarray(freqs)
     st = jaxseat.SteadyStateSettings(harmonics=3)
-    hb = HarmonicBalanceSettings(harmonics=8, samples=64, floquet=args.floquet)
+    hb = HarmonicBalanceSettings(harmonics=8, samples=args.seat_samples, floquet=args.floquet)
     mdl = jaxseat.SeatOccupant(q_guess=rep.q)
     n = 3 * fs.shape[0]
-    print(f"seat three-level up sweep, {n} points ({fs.shape[0]} frequencies 2-16 Hz per level)")
+    print(
+        f"seat three-level up sweep, {n} points ({fs.shape[0]} frequencies 2-16 Hz per level); "
+        f"HB H = 8, N = {args.seat_samples}, floquet = {args.floquet}"
+    )
     out = {}
     models = jax.tree.map(lambda x: jnp.stack([x] * 3) if eqx.is_array(x) else x, mdl)
 
@@ -276,6 +279,7 @@ def main():
     p.add_argument("--seat", action="store_true", help="also the seat three-level sweep")
     p.add_argument("--seat-freqs", type=int, default=0, help="frequencies per level (0: the 57 of 2-16 Hz)")
     p.add_argument("--seat-spots", type=int, default=10)
+    p.add_argument("--seat-samples", type=int, default=64, help="HB samples N for the seat (H = 8)")
     p.add_argument("--no-block", action="store_true")
     p.add_argument("--no-memory", action="store_true", help="skip the memory analysis (3 more compiles)")
     args = p.parse_args()

@@ -14,6 +14,9 @@ from ._harmonic_balance import HarmonicBalanceOrbit as HarmonicBalanceOrbit
 from ._harmonic_balance import HarmonicBalanceSettings as HarmonicBalanceSettings
 from ._harmonic_balance import harmonic_balance as harmonic_balance
 from ._hb_continuation import hb_continuation as hb_continuation
+from ._hb_form import BalanceForm as BalanceForm
+from ._hb_form import balance_form as balance_form
+from ._hb_form import balance_problem as balance_problem
 from ._hb_linalg import lu_factor as lu_factor
 from ._hb_linalg import lu_solve as lu_solve
 from ._hb_sweep import hb_steady_state as hb_steady_state

@@ -39,6 +39,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Bool, Complex, Float, Int
 
+from ._hb_form import balance_problem, physical_state
 from ._hb_linalg import Basis, basis, coupling, dense_jacobian, factor, hill_multipliers, solve
 from ._model import Harmonic, SteadyStateModel
 from ._shooting import monodromy
@@ -142,8 +143,9 @@ class HarmonicBalanceOrbit(eqx.Module):
     Attributes:
         coeffs: complex harmonic coefficients of the model outputs (n_out, H_out+1), the layout
             of :class:`~jaxseat.engine._steady_state.SteadyState`.
-        state_coeffs: real Fourier coefficients of the state (2H+1, n): mean, cos 1..H, sin 1..H
-            in phase time ωt (a warm start for the next frequency).
+        state_coeffs: real Fourier coefficients (2H+1, n) of the balance's variables (the state,
+            less the model's ``rate_offset``): mean, cos 1..H, sin 1..H in phase time ωt (a warm
+            start for the next frequency).
         y0: the orbit's state at excitation phase 0.
         hb_residual: relative residual of the balance (see module docstring).
         top_harmonic: |harmonic H| / |orbit| of the state, largest over states: a truncation gauge.
@@ -387,7 +389,7 @@ def harmonic_balance(
     settings = SteadyStateSettings() if settings is None else settings
     hb = HarmonicBalanceSettings() if hb is None else hb
     check_harmonics(settings, hb)
-    aux = model.prepare() if aux is None else aux
+    model, aux = balance_problem(model, aux)
     y_eq = model.initial_state(aux)
     dt = y_eq.dtype
     b = basis(hb.harmonics, hb.samples, dt)
@@ -454,7 +456,7 @@ def harmonic_balance(
     return HarmonicBalanceOrbit(
         coeffs=coeffs,
         state_coeffs=y_coeffs,
-        y0=ys[0],
+        y0=physical_state(model, ys[0], aux),
         hb_residual=res["r"],
         top_harmonic=top,
         harmonics_used=jnp.asarray(hb.harmonics, jnp.int32),

@@ -38,6 +38,7 @@ from ._harmonic_balance import (
     state_scale,
     structure_of,
 )
+from ._hb_form import balance_problem, physical_state
 from ._hb_linalg import basis, factor, solve
 from ._model import Harmonic, SteadyStateModel
 from ._steady_state import STATUS_OK, SteadyStateSettings, harmonic_coefficients
@@ -62,7 +63,7 @@ def hb_continuation(
     settings = SteadyStateSettings() if settings is None else settings
     cont = ContinuationSettings() if cont is None else cont
     hb = HarmonicBalanceSettings() if hb is None else hb
-    aux = model.prepare()
+    model, aux = balance_problem(model)
     y_eq = model.initial_state(aux)
     n, dt = y_eq.shape[0], y_eq.dtype
     m = 2 * hb.harmonics + 1
@@ -220,7 +221,7 @@ def _branch(model, accel, aux, c, b, settings, hb, y_first, f0) -> Branch:
         mult, _, _ = _floquet(
             model_c, drive, aux_c, y, ys[0], settings, dataclasses.replace(hb, verify=False), b
         )
-        return coeffs, diag, mult, ys[0]
+        return coeffs, diag, mult, physical_state(model_c, ys[0], aux_c)
 
     coeffs, diag, mult, y0s = jax.vmap(point)(bb["y"], bb["f"])
     fmax = jnp.max(jnp.abs(mult), axis=1)

@@ -7,11 +7,13 @@ k ± l, so every block of C is a sum of two entries of the DFT of A_j up to harm
 same sums as the dense contraction, at (4H + 2)·N instead of (2H + 1)²·N multiplications per
 entry of A): C is gathered from Â_c[h] = Σ_j A_j cos(hτ_j)/N and Â_s[h] = Σ_j A_j sin(hτ_j)/N.
 
-Block elimination. For y = (q, q̇, s) with q̇ = dq/dt exactly and a diagonal ∂ṡ/∂s (the model's
+Block elimination. For y = (q, q̇, s) with dq/dt = q̇ (plus, in the balance's variables, a
+function of q: ``jaxseat.engine._hb_form``) and a diagonal ∂ṡ/∂s (the model's
 ``state_structure``), the Newton system J Δ = −R is solved by eliminating the internal states per
 state (n_s dense M × M blocks, M = 2H + 1) and the velocities through the kinematic rows
-D Δq − Δv/ω = −R_q, leaving one dense system of size M·n_q. Rows of J that are identically zero
-(the mean of a state nothing drives) are pinned: that unknown gets no step.
+J_qq Δq − Δv/ω = −R_q (J_qq = D ⊗ I + C_qq), leaving one dense system of size M·n_q. Rows of J
+that are identically zero (the mean of a state nothing drives) are pinned: that unknown gets no
+step.
 
 Saddle test (Hill). Each Floquet exponent ρ of the orbit gives the eigenvalues −(ρ/ω + ik),
 k = −H..H, of J; complex ρ come in conjugate pairs and a real ρ contributes sign(−ρ) to det J.
@@ -223,6 +225,9 @@ def factor(cpl, b: Basis, omega, structure: tuple[int, int], sig):
     eye_m = jnp.eye(m, dtype=cpl.dtype)
     jvq, jvs = _flat(c[:, :, v, q]), _flat(c[:, :, v, sl])
     jvv = _flat(c[:, :, v, v]) + jnp.kron(b.D, jnp.eye(nq, dtype=cpl.dtype))
+    # Kinematic rows: dq/dt = q̇ + d_q̇(q) (a velocity offset of the balance's variables, zero
+    # for the physical state), so J_qq = D ⊗ I + C_qq and Δq̇ = ω (J_qq Δq + R_q).
+    jqq = jnp.kron(b.D, jnp.eye(nq, dtype=cpl.dtype)) + _flat(c[:, :, q, q])
     # Internal states: one M × M block each (their mutual coupling is zero by the structure).
     diag = jnp.arange(ns)
     jss = b.D[None] + jnp.moveaxis(c[:, :, sl, sl][:, :, diag, diag], -1, 0)  # (ns, M, M)
@@ -238,9 +243,9 @@ def factor(cpl, b: Basis, omega, structure: tuple[int, int], sig):
     jx = jnp.einsum("rki,iklb->rlb", jvs4, x)  # (M·nq, M, 2nq)
     kq = jvq - jx[:, :, :nq].reshape(m * nq, m * nq)
     kv = jvv - jx[:, :, nq:].reshape(m * nq, m * nq)
-    kred = kq + omega * kv @ jnp.kron(b.D, jnp.eye(nq, dtype=cpl.dtype))
+    kred = kq + omega * kv @ jqq
     lu = lu_factor(kred)
-    return dict(lu_s=lu_s, x=x, jvs=jvs4, kv=kv, lu=lu, omega=omega, sign=sign_s * _lu_sign(lu))
+    return dict(lu_s=lu_s, x=x, jvs=jvs4, kv=kv, jqq=jqq, lu=lu, omega=omega, sign=sign_s * _lu_sign(lu))
 
 
 def solve(fac, r: Float[Array, "M n"], b: Basis, structure: tuple[int, int]) -> Float[Array, "M n"]:
@@ -256,7 +261,7 @@ def solve(fac, r: Float[Array, "M n"], b: Basis, structure: tuple[int, int]) -> 
     rv_hat = rv.ravel() - jnp.einsum("rki,ik->r", fac["jvs"], zs)
     rhs = -rv_hat - omega * fac["kv"] @ rq.ravel()
     dq = lu_solve(fac["lu"], rhs).reshape(m, nq)
-    dv = omega * (b.D @ dq + rq)
+    dv = omega * ((fac["jqq"] @ dq.ravel()).reshape(m, nq) + rq)
     dqv = jnp.concatenate([dq, dv], axis=1)  # (M, 2nq) as (l, b)
     ds = -(zs + jnp.einsum("iklb,lb->ik", fac["x"], dqv))  # (ns, M)
     return jnp.concatenate([dq, dv, ds.T], axis=1)

@@ -33,6 +33,7 @@ import jax
 import jax.numpy as jnp
 
 from ._harmonic_balance import HarmonicBalanceSettings, equilibrium_coeffs, harmonic_balance
+from ._hb_form import balance_problem
 from ._model import Harmonic, SteadyStateModel
 from ._steady_state import STATUS_HB_UNVERIFIED, STATUS_OK, SteadyState, SteadyStateSettings
 
@@ -50,6 +51,12 @@ def hb_steady_state(
     ``y0`` and ``continuing`` are not used: the balance starts from the linear response)."""
     del y0, continuing
     return harmonic_balance(model, drive, settings, hb, aux=aux).to_steady_state()
+
+
+def balance_equilibrium(model: SteadyStateModel, aux) -> jax.Array:
+    """The static equilibrium in the balance's variables (``aux`` the model's own)."""
+    form, aux_b = balance_problem(model, aux)
+    return form.initial_state(aux_b)
 
 
 def pad_harmonics(y: jax.Array, harmonics: int) -> jax.Array:
@@ -149,7 +156,7 @@ def _second_solver(settings, hb, quick: bool, refine: bool = True):
         hb2 = _first_pass_settings(hb2)
 
     def one(model, aux, accel, f, y_s):
-        y_eq = equilibrium_coeffs(model.initial_state(aux), hb2.harmonics)
+        y_eq = equilibrium_coeffs(balance_equilibrium(model, aux), hb2.harmonics)
         y_s = pad_harmonics(y_s, hb2.harmonics)
         y_s = jnp.where(jnp.all(jnp.isfinite(y_s)), y_s, y_eq)
         o = harmonic_balance(model, Harmonic(f, accel), settings, hb2, aux=aux, start=y_s)
@@ -237,7 +244,7 @@ def hb_sweep(
     fail their period check are re-solved afterwards at 2H (``hb.refine``) from their own orbit.
     ``report(i)``, if given, is called inside the trace at step i. Returns stacked SteadyStates."""
     hb = HarmonicBalanceSettings() if hb is None else hb
-    y_const = equilibrium_coeffs(model.initial_state(aux), hb.harmonics)
+    y_const = equilibrium_coeffs(balance_equilibrium(model, aux), hb.harmonics)
 
     def step(y_start, xs):
         f, i = xs

@@ -133,6 +133,20 @@ class SteadyStateModel(eqx.Module):
         """Slowest decay time (s) of free motion about equilibrium; sets the minimum transient."""
         return jnp.asarray(0.0)
 
+    def rate_offset_data(self, aux):
+        """What :meth:`rate_offset` needs that does not depend on the state (e.g. gains at the
+        equilibrium), computed once per solve; default None."""
+        return None
+
+    def rate_offset(self, y, aux, data) -> Float[Array, " n"]:
+        """d(y): the part of the state that follows a switched time derivative, e.g. a·ε⁺ of the
+        Prony states, whose drive a·ε̇ stops at lift-off (d/dt ε⁺ = ε̇·[ε > 0]). It must depend
+        on the coordinates only and be zero in their rows (it may be non-zero in the velocities'
+        rows, e.g. for a damper that acts only in contact); ``data`` is
+        :meth:`rate_offset_data`'s. Harmonic balance solves for y − d(y), whose rate has no jumps
+        (``jaxseat.engine._hb_form``). Models without such states do not override it."""
+        return jnp.zeros_like(y)
+
     def state_structure(self) -> tuple[int, int]:
         """(n_q, n_s) if the state is y = (q, q̇, s) with n_q coordinates, dq/dt = q̇ exactly, and
         n_s internal states whose rates depend on each other only diagonally (∂ṡ_i/∂s_j = 0 for

@@ -15,6 +15,7 @@ from ._law import energy_density as energy_density
 from ._law import in_contact as in_contact
 from ._law import max_supported_stress as max_supported_stress
 from ._law import out_of_range as out_of_range
+from ._law import prony_offset as prony_offset
 from ._law import prony_rate as prony_rate
 from ._law import storage_loss_modulus as storage_loss_modulus
 from ._law import table1 as table1

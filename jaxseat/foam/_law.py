@@ -121,6 +121,14 @@ def prony_rate(foam: FoamParams, eps: ArrayLike, eps_dot: ArrayLike, s: Float[Ar
     return foam.a * drive[..., None] - foam.alpha * s
 
 
+def prony_offset(foam: FoamParams, eps: ArrayLike) -> Array:
+    """a_i·ε⁺ (Pa), ε⁺ = max(ε, 0): the part of the Prony states that follows the strain in
+    contact. Since dε⁺/dt = ε̇·[ε > 0], s_i − a_i·ε⁺ has the rate −α_i·s_i, which does not jump
+    at lift-off (the form harmonic balance solves for). Shape (..., N)."""
+    eps = jnp.asarray(eps, dtype=float)
+    return foam.a * jnp.where(in_contact(eps), eps, 0.0)[..., None]
+
+
 def total_stress(foam: FoamParams, eps: ArrayLike, s: Float[Array, "... N"]) -> Array:
     """Contact stress σ = max(σ_e(ε) + Σ s_i, 0) for ε > 0, else 0 (Pa). Foam never pulls."""
     eps = jnp.asarray(eps, dtype=float)

@@ -10,6 +10,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, Bool, Float
 
 from ..engine._model import SteadyStateModel
+from ..foam._law import prony_offset
 
 
 class FoamContactModel(SteadyStateModel):
@@ -31,6 +32,13 @@ class FoamContactModel(SteadyStateModel):
     @abc.abstractmethod
     def strains(self, y, aux) -> Float[Array, " n_el"]:
         """Foam strains of the state (compression positive)."""
+
+    def rate_offset(self, y, aux, data=None) -> Float[Array, " n"]:
+        """viscoelastic·a_i·ε⁺ of each element in its Prony states' rows, zero elsewhere: the
+        Prony states are the last n_el·n_prony states, element by element, and the strains depend
+        on the coordinates only (see :meth:`SteadyStateModel.rate_offset`)."""
+        d = (self.viscoelastic * prony_offset(self.foam, self.strains(y, aux))).reshape(-1)
+        return jnp.concatenate([jnp.zeros(y.shape[0] - d.shape[0], y.dtype), d.astype(y.dtype)])
 
     @abc.abstractmethod
     def strain_max(self) -> Float[Array, ""]:

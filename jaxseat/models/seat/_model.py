@@ -343,6 +343,31 @@ class SeatOccupant(SeatGeometry, SeatElements, SeatLinearization, FoamContactMod
         diagonal in s (harmonic balance eliminates them per state)."""
         return (self.n_q, self.seat.n_elements * self.foam.n_prony)
 
+    def rate_offset_data(self, aux: Equilibrium) -> Float[Array, "n_q n_el"]:
+        """K = −M_c⁻¹ J_εᵀ diag(c t²) at the static equilibrium (m/s per unit strain), M_c⁻¹ the
+        floor-constrained inverse mass (the bordered system of :meth:`accelerations`)."""
+        nq = self.n_q
+        kin = self.kinematics(aux.q, jnp.zeros_like(aux.q))
+        bvec = kin["Jphi"][0]
+        top = jnp.concatenate([kin["M"], -bvec[:, None]], axis=1)
+        bordered = jnp.concatenate([top, jnp.concatenate([bvec, jnp.zeros(1, bvec.dtype)])[None]])
+        force = -kin["Jeps"].T * (self.seat.damping * self.thickness() ** 2)  # (n_q, n_el)
+        rhs = jnp.concatenate([force, jnp.zeros((1, force.shape[1]), force.dtype)])
+        return jax.vmap(lambda col: solve_small(bordered, col)[:nq], in_axes=1, out_axes=1)(rhs)
+
+    def rate_offset(self, y, aux: Equilibrium, data) -> Float[Array, " n"]:
+        """The balance's offset (:meth:`SteadyStateModel.rate_offset`): in the Prony rows
+        viscoelastic·a_i·ε⁺ (as every foam model); in the velocity rows K·ε⁺ (K =
+        :meth:`rate_offset_data`), the velocity change that the dampers' generalized force with
+        ε⁺ in place of their switched rate ε̇·[ε > 0] would give. d/dt K·ε⁺ then carries the jump
+        of q̈ when an element with ε̇ ≠ 0 lifts off or lands, up to the change of M_c⁻¹ J_εᵀ over
+        the orbit (relative size |q − q*| / body size: K is frozen at q*, so the offset needs no
+        kinematics per sample). Floor friction's switch is not covered."""
+        nq = self.n_q
+        eps = self.element_strains(aux.q + y[:nq])
+        dv = data @ jnp.where(eps > 0, eps, 0.0)
+        return super().rate_offset(y, aux).at[nq : 2 * nq].set(dv.astype(y.dtype))
+
     def initial_state(self, aux: Equilibrium) -> Float[Array, " n"]:
         return jnp.zeros(self.n_state()) + 0.0 * aux.q[0]
 
