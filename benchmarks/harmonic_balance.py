@@ -243,7 +243,10 @@ def seat(args):
     )
     d = np.asarray(o_hb.period_defect)[np.asarray(o_hb.converged)]
     print(f"  HB period_defect on converged points: median {np.nanmedian(d):.1e}, max {np.nanmax(d):.1e}")
-    # Spot check against shooting started from the HB orbit (stays on the HB branch).
+    if args.seat_spots == 0:
+        return
+    # Spot check against shooting started from the HB orbit (stays on the HB branch). Secant
+    # shooting may not converge where foam elements lift off; such spots are left out.
     spots = np.unique(np.linspace(0, fs.shape[0] - 1, args.seat_spots).astype(int))
     st_ref = jaxseat.SteadyStateSettings(harmonics=3, rtol=1e-10, atol=1e-12)
 
@@ -278,7 +281,7 @@ def main():
     p.add_argument("--scipy-points", type=int, default=20, help="scipy loop subset (0: skip)")
     p.add_argument("--seat", action="store_true", help="also the seat three-level sweep")
     p.add_argument("--seat-freqs", type=int, default=0, help="frequencies per level (0: the 57 of 2-16 Hz)")
-    p.add_argument("--seat-spots", type=int, default=10)
+    p.add_argument("--seat-spots", type=int, default=10, help="spot checks per level (0: none)")
     p.add_argument("--seat-samples", type=int, default=64, help="HB samples N for the seat (H = 8)")
     p.add_argument("--no-block", action="store_true")
     p.add_argument("--no-memory", action="store_true", help="skip the memory analysis (3 more compiles)")

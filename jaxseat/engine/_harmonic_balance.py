@@ -276,14 +276,14 @@ def newton(model, drive, aux, y_start, y_eq, b: Basis, hb: HarmonicBalanceSettin
             y_t = y + lam * step
             return relative_residual(residual(model, drive, aux, y_t, b), state_scale(y_t, y_eq, atol))
 
-        def ls_cond(s):
-            return (s["k"] < hb.line_search) & ~(s["r"] <= (1.0 - 1e-4 * s["lam"]) * res)
+        def ls_cond(s):  # k = −1: the full step is still to be tried
+            return (s["k"] < 0) | ((s["k"] < hb.line_search) & ~(s["r"] <= (1.0 - 1e-4 * s["lam"]) * res))
 
-        def ls_body(s):
+        def ls_body(s):  # one trace of the residual for the full and the halved steps
             lam = 0.5 * s["lam"]
             return dict(k=s["k"] + 1, lam=lam, r=trial(lam))
 
-        ls0 = dict(k=jnp.asarray(0), lam=jnp.asarray(1.0, dt), r=trial(1.0))
+        ls0 = dict(k=jnp.asarray(-1), lam=jnp.asarray(2.0, dt), r=jnp.asarray(jnp.inf, dt))
         ls = jax.lax.while_loop(ls_cond, ls_body, ls0)
         y_new = jnp.where(done, y, y + ls["lam"] * step)
         finite = jnp.all(jnp.isfinite(y_new)) & jnp.isfinite(res)
