@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -11,7 +13,7 @@ import jaxseat
 from jaxseat.engine import (
     BalanceForm,
     HarmonicBalanceSettings,
-    balance_form,
+    SteadyStateModel,
     balance_problem,
     harmonic_balance,
     steady_state,
@@ -27,6 +29,25 @@ def _block_states(model, eps, v, s):
     return jnp.concatenate([jnp.asarray([u, v]), jnp.asarray(s)])
 
 
+class _Oscillator(SteadyStateModel):
+    """A linear oscillator with no rate offset (the interface's default)."""
+
+    output_names: ClassVar[tuple[str, ...]] = ("x",)
+    output_units: ClassVar[tuple[str, ...]] = ("m",)
+
+    def prepare(self):
+        return None
+
+    def initial_state(self, aux):
+        return jnp.zeros(2)
+
+    def vector_field(self, t, y, drive, aux):
+        return jnp.stack([y[1], -y[0] - 0.1 * y[1] - drive.acceleration(t)])
+
+    def outputs(self, t, y, drive, aux):
+        return y[:1]
+
+
 def test_rate_offset_removes_the_prony_jump_at_lift_off():
     """Viscoelastic block crossing ε = 0 at ε̇ = 0.5/s: the Prony rates jump by a_i·ε̇ (on ±1e-9
     strain either side), the balance's rates are continuous to 1e-6 of that jump; z ↔ y round-trips
@@ -34,7 +55,7 @@ def test_rate_offset_removes_the_prony_jump_at_lift_off():
     third-party default (no override) are left as they are."""
     model = jaxseat.FoamBlock(2.0, 10.0, viscoelastic=True)
     form, aux_b = balance_problem(model)
-    assert isinstance(form, BalanceForm) and balance_form(form) is form
+    assert isinstance(form, BalanceForm) and balance_problem(form, aux_b)[0] is form
     aux = aux_b[0]
     drive = jaxseat.Harmonic(3.0, 0.2 * G)
     v = -0.5 * float(model.height)  # ε̇ = −v/height = 0.5 /s
@@ -54,7 +75,7 @@ def test_rate_offset_removes_the_prony_jump_at_lift_off():
     d = np.asarray(model.rate_offset(above, aux, None))
     assert np.all(d[:2] == 0)
     np.testing.assert_allclose(d[2:], a * 1e-9, rtol=1e-6)
-    # ż is the chain rule along the flow: d/dt (y − d(y)) by a centred difference of one step.
+    # ż is the chain rule along the flow: d/dt (y − d(y)) by a forward difference of one step.
     h = 1e-7
     y_next = above + h * model.vector_field(0.1, above, drive, aux)
     fd = (np.asarray(form.from_state(y_next, aux_b)) - np.asarray(z_above)) / h
@@ -63,6 +84,8 @@ def test_rate_offset_removes_the_prony_jump_at_lift_off():
     )
     elastic = jaxseat.FoamBlock(2.0, 10.0, viscoelastic=False)
     assert np.all(np.asarray(elastic.rate_offset(above, aux, None)) == 0)
+    plain = _Oscillator()
+    assert balance_problem(plain) == (plain, None)
 
 
 @pytest.mark.slow  # ~2.5 min: compiles the seat's balance at H = 8 and 16 and a tight transient run

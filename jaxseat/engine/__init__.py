@@ -15,7 +15,6 @@ from ._harmonic_balance import HarmonicBalanceSettings as HarmonicBalanceSetting
 from ._harmonic_balance import harmonic_balance as harmonic_balance
 from ._hb_continuation import hb_continuation as hb_continuation
 from ._hb_form import BalanceForm as BalanceForm
-from ._hb_form import balance_form as balance_form
 from ._hb_form import balance_problem as balance_problem
 from ._hb_linalg import lu_factor as lu_factor
 from ._hb_linalg import lu_solve as lu_solve

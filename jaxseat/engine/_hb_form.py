@@ -11,10 +11,11 @@ the front cushion and the lower back lift off, never converged).
 The fix is a change of variables. With ε⁺ = max(ε, 0), dε⁺/dt = ε̇·[ε > 0], so
 w = s − a·ε⁺ obeys ẇ = −α·s: continuous through lift-off. A model says which part of its state
 follows such a switched derivative through :meth:`SteadyStateModel.rate_offset` d(y) (a function
-of the coordinates only, zero in their rows and their velocities' rows); harmonic balance
-solves for z = y − d(y), whose rate ż = f(y) − ∂d/∂y·f(y) (one JVP) has the jumps cancelled
-exactly, and maps every orbit back to y = z + d(z) for outputs, diagnostics and the phase-0
-state. Floquet multipliers are invariant under the change of variables.
+of the coordinates only, zero in their rows; a contact damper puts one in the velocities' rows);
+harmonic balance solves for z = y − d(y), whose rate ż = f(y) − ∂d/∂y·f(y) (one JVP) has the
+jumps cancelled (exactly for the Prony states; the seat's damper offset to first order in the
+orbit's excursion), and maps every orbit back to y = z + d(z) for outputs, diagnostics and the
+phase-0 state. Floquet multipliers are invariant under the change of variables.
 """
 
 from __future__ import annotations
@@ -81,7 +82,7 @@ class BalanceForm(SteadyStateModel):
     def state_structure(self) -> tuple[int, int]:
         # The offset is zero in the coordinates' rows, so dq/dt = q̇ + d_q̇(q) still lets the
         # elimination solve for the velocities, and ∂ż_s/∂z_s = ∂ṡ/∂s stays diagonal.
-        return self.model.state_structure() if hasattr(self.model, "state_structure") else (0, 0)
+        return self.model.state_structure()
 
 
 def has_rate_offset(model: SteadyStateModel) -> bool:
@@ -89,17 +90,10 @@ def has_rate_offset(model: SteadyStateModel) -> bool:
     return type(model).rate_offset is not SteadyStateModel.rate_offset
 
 
-def balance_form(model: SteadyStateModel) -> SteadyStateModel:
-    """The model harmonic balance works on: :class:`BalanceForm` where the model has a rate
-    offset, else the model itself (idempotent)."""
-    if isinstance(model, BalanceForm) or not has_rate_offset(model):
-        return model
-    return BalanceForm(model)
-
-
 def balance_problem(model: SteadyStateModel, aux=None):
-    """(the balance's model, its aux) from a physical model and its ``aux`` (default
-    ``model.prepare()``); a :class:`BalanceForm` is returned with the aux as given."""
+    """(the model harmonic balance works on, its aux) from a physical model and its ``aux``
+    (default ``model.prepare()``): a :class:`BalanceForm` where the model has a rate offset, else
+    the model itself; a :class:`BalanceForm` is returned with the aux as given (idempotent)."""
     if isinstance(model, BalanceForm):
         return model, model.prepare() if aux is None else aux
     aux = model.prepare() if aux is None else aux

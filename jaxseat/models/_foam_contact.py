@@ -34,10 +34,14 @@ class FoamContactModel(SteadyStateModel):
         """Foam strains of the state (compression positive)."""
 
     def rate_offset(self, y, aux, data=None) -> Float[Array, " n"]:
-        """viscoelastic·a_i·ε⁺ of each element in its Prony states' rows, zero elsewhere: the
-        Prony states are the last n_el·n_prony states, element by element, and the strains depend
-        on the coordinates only (see :meth:`SteadyStateModel.rate_offset`)."""
-        d = (self.viscoelastic * prony_offset(self.foam, self.strains(y, aux))).reshape(-1)
+        """viscoelastic·a_i·ε⁺ of each element in its Prony states' rows, zero elsewhere (see
+        :meth:`SteadyStateModel.rate_offset`; the strains depend on the coordinates only)."""
+        return self.prony_offset_rows(y, self.strains(y, aux))
+
+    def prony_offset_rows(self, y, eps) -> Float[Array, " n"]:
+        """viscoelastic·a_i·ε⁺ of the strains ``eps`` in the Prony states' rows (the last
+        n_el·n_prony states, element by element), zero elsewhere."""
+        d = (self.viscoelastic * prony_offset(self.foam, eps)).reshape(-1)
         return jnp.concatenate([jnp.zeros(y.shape[0] - d.shape[0], y.dtype), d.astype(y.dtype)])
 
     @abc.abstractmethod

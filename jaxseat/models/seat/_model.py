@@ -366,7 +366,7 @@ class SeatOccupant(SeatGeometry, SeatElements, SeatLinearization, FoamContactMod
         nq = self.n_q
         eps = self.element_strains(aux.q + y[:nq])
         dv = data @ jnp.where(eps > 0, eps, 0.0)
-        return super().rate_offset(y, aux).at[nq : 2 * nq].set(dv.astype(y.dtype))
+        return self.prony_offset_rows(y, eps).at[nq : 2 * nq].set(dv.astype(y.dtype))
 
     def initial_state(self, aux: Equilibrium) -> Float[Array, " n"]:
         return jnp.zeros(self.n_state()) + 0.0 * aux.q[0]
