@@ -113,7 +113,8 @@ def scipy_rate(model_fn, mm, aa, ff, n_points, st):
     for i in idx:
         model = model_fn(mm[i])
         block = NumpyFoamBlock(model)
-        scipy_steady_state(block, float(ff[i]), float(aa[i]), np.zeros(int(model.n_state())), st, False)
+        y0 = np.zeros(int(model.initial_state(model.prepare()).shape[0]))
+        scipy_steady_state(block, float(ff[i]), float(aa[i]), y0, st, False)
     return len(idx) / (time.perf_counter() - t0)
 
 

@@ -251,44 +251,58 @@ def structure_of(model: SteadyStateModel, n: int) -> tuple[int, int]:
     return nq, ns
 
 
+def newton_tol(hb: HarmonicBalanceSettings, dtype) -> float:
+    """Newton's relative tolerance: ``hb.tol``, raised to 100·ε of the float type if below."""
+    return max(hb.tol, 100 * float(jnp.finfo(dtype).eps))
+
+
+def newton_step(model, drive, aux, y, y_eq, b: Basis, hb: HarmonicBalanceSettings, atol, structure):
+    """One damped Newton iteration on the balance at ``y`` (M, n), no parameter tangents. Returns
+    dict(y, fac, sig, r, done, finite): the next iterate (``y`` itself where it already passes the
+    convergence test, ``done``), the factorized Jacobian and the state sizes at ``y`` and its
+    relative residual ``r``."""
+    tol = newton_tol(hb, y.dtype)
+    omega = drive.omega
+    r, cpl = residual_coupling(model, drive, aux, y, b)
+    sig = state_scale(y, y_eq, atol)
+    res = relative_residual(r, sig)
+    fac = factor(cpl, b, omega, structure, sig)
+    step = solve(fac, r, b, structure)
+    done = converged_test(r, step, y, y_eq, tol, atol)
+
+    def trial(lam):  # each iterate measured against its own size: a scale-free merit
+        y_t = y + lam * step
+        return relative_residual(residual(model, drive, aux, y_t, b), state_scale(y_t, y_eq, atol))
+
+    def ls_cond(s):  # k = −1: the full step is still to be tried
+        return (s["k"] < 0) | ((s["k"] < hb.line_search) & ~(s["r"] <= (1.0 - 1e-4 * s["lam"]) * res))
+
+    def ls_body(s):  # one trace of the residual for the full and the halved steps
+        lam = 0.5 * s["lam"]
+        return dict(k=s["k"] + 1, lam=lam, r=trial(lam))
+
+    dt = y.dtype
+    ls0 = dict(k=jnp.asarray(-1), lam=jnp.asarray(2.0, dt), r=jnp.asarray(jnp.inf, dt))
+    ls = jax.lax.while_loop(ls_cond, ls_body, ls0)
+    y_new = jnp.where(done, y, y + ls["lam"] * step)
+    finite = jnp.all(jnp.isfinite(y_new)) & jnp.isfinite(res)
+    return dict(y=y_new, fac=fac, sig=sig, r=res, done=done, finite=finite)
+
+
 def newton(model, drive, aux, y_start, y_eq, b: Basis, hb: HarmonicBalanceSettings, atol, structure):
     """Damped Newton on the balance from ``y_start`` (M, n); no parameter tangents (pass
     stop-gradient copies). Returns dict(y, fac, sig, i, r, done, finite): ``fac`` factorizes the
     Jacobian at the final iterate, sig the state sizes of the residual measure there."""
     m, n = y_start.shape
     dt = y_start.dtype
-    tol = max(hb.tol, 100 * float(jnp.finfo(dt).eps))
     omega = drive.omega
 
     def cond(c):
         return (c["i"] < hb.max_iterations) & ~c["done"] & c["finite"]
 
     def body(c):
-        y = c["y"]
-        r, cpl = residual_coupling(model, drive, aux, y, b)
-        sig = state_scale(y, y_eq, atol)
-        res = relative_residual(r, sig)
-        fac = factor(cpl, b, omega, structure, sig)
-        step = solve(fac, r, b, structure)
-        done = converged_test(r, step, y, y_eq, tol, atol)
-
-        def trial(lam):  # each iterate measured against its own size: a scale-free merit
-            y_t = y + lam * step
-            return relative_residual(residual(model, drive, aux, y_t, b), state_scale(y_t, y_eq, atol))
-
-        def ls_cond(s):  # k = −1: the full step is still to be tried
-            return (s["k"] < 0) | ((s["k"] < hb.line_search) & ~(s["r"] <= (1.0 - 1e-4 * s["lam"]) * res))
-
-        def ls_body(s):  # one trace of the residual for the full and the halved steps
-            lam = 0.5 * s["lam"]
-            return dict(k=s["k"] + 1, lam=lam, r=trial(lam))
-
-        ls0 = dict(k=jnp.asarray(-1), lam=jnp.asarray(2.0, dt), r=jnp.asarray(jnp.inf, dt))
-        ls = jax.lax.while_loop(ls_cond, ls_body, ls0)
-        y_new = jnp.where(done, y, y + ls["lam"] * step)
-        finite = jnp.all(jnp.isfinite(y_new)) & jnp.isfinite(res)
-        i = c["i"] + (~done).astype(jnp.int32)
-        return dict(y=y_new, fac=fac, sig=sig, i=i, r=res, done=done, finite=finite)
+        out = newton_step(model, drive, aux, c["y"], y_eq, b, hb, atol, structure)
+        return dict(out, i=c["i"] + (~out["done"]).astype(jnp.int32))
 
     fac_shape = jax.eval_shape(
         lambda: factor(jnp.zeros((m, m, n, n), dt), b, omega, structure, jnp.ones(n, dt))

@@ -34,6 +34,7 @@ import jax.numpy as jnp
 
 from ._harmonic_balance import HarmonicBalanceSettings, equilibrium_coeffs, harmonic_balance
 from ._hb_form import balance_problem
+from ._hb_queue import queued_newton
 from ._model import Harmonic, SteadyStateModel
 from ._steady_state import STATUS_HB_UNVERIFIED, STATUS_OK, SteadyState, SteadyStateSettings
 
@@ -179,6 +180,59 @@ def _map_rows(fn, xs, rows: int, per_row: int):
     return jax.lax.map(lambda x: fn(*x), xs, batch_size=batch)
 
 
+def _full_lanes() -> int:
+    """Lanes per chunk of the retries with homotopies: 8 on one CPU device, 64 elsewhere. A chunk
+    runs as long as its slowest lane (up to 10 attempts of ``max_iterations``), and on a CPU the
+    cost is per lane: on the foam-block 10⁴ grid the two full stages took 5.7 s + 9.3 s in chunks
+    of 64 lanes and 3.6 s + 2.9 s in chunks of 8, with the same points converged."""
+    return 8 if jax.default_backend() == "cpu" and jax.device_count() == 1 else 64
+
+
+def _queued(rows: int, per_row: int) -> bool:
+    """Whether the first pass runs as a work queue: where :func:`_map_rows` would batch."""
+    single_cpu = jax.default_backend() == "cpu" and jax.device_count() == 1
+    return single_cpu and rows > max(1, CACHE_LANES // per_row)
+
+
+def _first_pass(models, accels, freqs, settings, hb1: HarmonicBalanceSettings):
+    """Every point of the grid from the equilibrium with the first pass's settings: (SteadyState,
+    state coefficients), leading dims (row, freq). On one CPU device with more points than a
+    cache batch, Newton runs as a work queue (:func:`~jaxseat.engine._hb_queue.queued_newton`)
+    for all but the last iteration, and the solve from its iterates (``max_iterations`` 1)
+    takes that iteration and everything after it: the same iterates, so the same results, as
+    the solve from the equilibrium, without a batch waiting for its slowest point."""
+    b, nf = accels.shape[0], freqs.shape[0]
+    queue = _queued(b, nf) and hb1.max_iterations >= 2
+    if queue:
+
+        def prep(model):
+            form, aux_b = balance_problem(model, model.prepare())
+            return aux_b, form.initial_state(aux_b)
+
+        auxes, y_eqs = jax.vmap(prep)(models)
+        hb_q = dataclasses.replace(hb1, max_iterations=hb1.max_iterations - 1)
+        ys, its = queued_newton(models, auxes, y_eqs, accels, freqs, settings, hb_q, CACHE_LANES)
+        starts = ys.reshape((b, nf) + ys.shape[1:])
+        hb1 = dataclasses.replace(hb1, max_iterations=1)
+    else:
+        starts = jnp.zeros((b, nf, 0))
+
+    def row(model, accel, starts_row):
+        aux = model.prepare()
+
+        def point(f, y_s):
+            y_s = y_s if queue else None
+            o = harmonic_balance(model, Harmonic(f, accel), settings, hb1, aux=aux, start=y_s)
+            return o.to_steady_state(), o.state_coeffs
+
+        return jax.vmap(point)(freqs, starts_row)
+
+    first, coeffs = _map_rows(row, (models, accels, starts), b, nf)
+    if queue:
+        first = dataclasses.replace(first, windows=first.windows + its.reshape(b, nf))
+    return first, coeffs
+
+
 def hb_independent_grid(models, accels, freqs, settings, hb: HarmonicBalanceSettings | None = None):
     """Independent multi-pass sweep (module docstring) over a batch of models and levels, the second
     pass compacted over the whole (batch × frequency) grid (``sweep`` uses it with a batch of
@@ -186,17 +240,8 @@ def hb_independent_grid(models, accels, freqs, settings, hb: HarmonicBalanceSett
     hb = HarmonicBalanceSettings() if hb is None else hb
     hb1 = _first_pass_settings(hb)
 
-    def row(model, accel):
-        aux = model.prepare()
-
-        def point(f):
-            o = harmonic_balance(model, Harmonic(f, accel), settings, hb1, aux=aux)
-            return o.to_steady_state(), o.state_coeffs
-
-        return jax.vmap(point)(freqs)
-
     b, nf = accels.shape[0], freqs.shape[0]
-    first, coeffs = _map_rows(row, (models, accels), b, nf)
+    first, coeffs = _first_pass(models, accels, freqs, settings, hb1)
     starts = neighbour_starts(coeffs, first.status, freqs)
 
     def flat(x):
@@ -214,7 +259,7 @@ def hb_independent_grid(models, accels, freqs, settings, hb: HarmonicBalanceSett
     args = (jnp.arange(b * nf), jnp.tile(freqs, b))
     # Stage 1, at H: the unconverged points from their nearest converged neighbour, quickly, then
     # what still fails with all retries.
-    ch, ch_full = chunk_size(b * nf), chunk_size(b * nf, 64)
+    ch, ch_full = chunk_size(b * nf), chunk_size(b * nf, _full_lanes())
     out = first
     for quick, size in ((True, ch), (False, ch_full)):
         stage1 = lane(_second_solver(settings, hb, quick, refine=False))

@@ -1,0 +1,111 @@
+"""Newton for many independent balances on a fixed pool of lanes (a work queue).
+
+Under ``vmap`` a Newton while loop runs until its slowest lane has converged: on the foam-block
+10⁴ grid the first pass averaged 4.6 iterations per point but every batch of 200 lanes ran to
+the 12-iteration limit, because some of its points never converge from the equilibrium. Here a
+pool of K lanes takes one Newton iteration per loop step, and a lane whose point has converged
+(or failed, or reached the limit) writes its iterate out and takes the next point of the queue.
+The loop ends when the queue is empty and every lane has finished, so the work is the sum of the
+points' iterations over K, plus one tail of at most ``max_iterations`` steps.
+
+Only the iterates come out: :func:`queued_newton` is followed by the ordinary solve started from
+them (one more Jacobian at a converged point, then the implicit-function step, outputs,
+verification and Floquet), so results and their derivatives are exactly those of a solve from
+the equilibrium.
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+from jaxtyping import Array, Float, Int
+
+from ._harmonic_balance import HarmonicBalanceSettings, equilibrium_coeffs, newton_step, structure_of
+from ._hb_form import BalanceForm, has_rate_offset
+from ._hb_linalg import basis
+from ._model import Harmonic
+from ._steady_state import SteadyStateSettings
+
+
+def _row(tree, r):
+    return jax.tree.map(lambda x: x[r] if eqx.is_array(x) else x, tree)
+
+
+def queued_newton(
+    models,
+    auxes,
+    y_eqs: Float[Array, "b n"],
+    accels,
+    freqs,
+    settings: SteadyStateSettings,
+    hb: HarmonicBalanceSettings,
+    lanes: int,
+) -> tuple[Float[Array, "P M n"], Int[Array, " P"]]:
+    """Newton from the equilibrium for every (row, frequency) point of a grid on ``lanes`` lanes.
+
+    Args:
+        models: physical models with a leading row axis (b); auxes, y_eqs: per row the balance's
+            aux (of :func:`~jaxseat.engine._hb_form.balance_problem`) and its equilibrium.
+        accels: (b,) base accelerations (m/s²); freqs: (nf,) Hz; hb: the Newton settings
+            (``max_iterations``, ``tol``, ``line_search``).
+
+    Returns:
+        The last iterate of each point, (b·nf, 2H+1, n) in row-major point order, and its Newton
+        iterations (steps taken).
+    """
+    b_rows, nf = accels.shape[0], freqs.shape[0]
+    n_pts = b_rows * nf
+    k = min(lanes, n_pts)
+    dt = y_eqs.dtype
+    bas = basis(hb.harmonics, hb.samples, dt)
+    m0 = _row(models, 0)
+    form0 = BalanceForm(m0) if has_rate_offset(m0) else m0
+    structure = structure_of(form0, y_eqs.shape[-1])
+
+    def start(idx):
+        return equilibrium_coeffs(y_eqs[idx // nf], hb.harmonics)
+
+    def step(idx, y):
+        r = idx // nf
+        model = _row(models, r)
+        form = BalanceForm(model) if has_rate_offset(model) else model
+        drive = Harmonic(freqs[idx % nf], accels[r])
+        o = newton_step(form, drive, _row(auxes, r), y, y_eqs[r], bas, hb, settings.atol, structure)
+        return o["y"], o["done"], o["finite"]
+
+    idx0 = jnp.arange(k)
+    y0 = jax.vmap(start)(idx0)
+    init = dict(
+        idx=idx0,
+        y=y0,
+        i=jnp.zeros(k, jnp.int32),
+        live=jnp.ones(k, bool),
+        nxt=jnp.asarray(k),
+        out=jnp.zeros((n_pts,) + y0.shape[1:], dt),
+        its=jnp.zeros(n_pts, jnp.int32),
+    )
+
+    def body(c):
+        y_new, done, finite = jax.vmap(step)(c["idx"], c["y"])
+        i = c["i"] + (~done).astype(jnp.int32)
+        fin = c["live"] & (done | ~finite | (i >= hb.max_iterations))
+        dst = jnp.where(fin, c["idx"], n_pts)  # out of bounds: dropped
+        out = c["out"].at[dst].set(y_new, mode="drop")
+        its = c["its"].at[dst].set(i, mode="drop")
+        new = c["nxt"] + jnp.cumsum(fin) - 1
+        load = fin & (new < n_pts)
+        nidx = jnp.where(load, new, c["idx"])
+        y = jnp.where(load[:, None, None], jax.vmap(start)(jnp.clip(new, 0, n_pts - 1)), y_new)
+        return dict(
+            idx=nidx,
+            y=y,
+            i=jnp.where(fin, 0, i),
+            live=jnp.where(fin, load, c["live"]),
+            nxt=c["nxt"] + jnp.sum(fin),
+            out=out,
+            its=its,
+        )
+
+    res = jax.lax.while_loop(lambda c: jnp.any(c["live"]), body, init)
+    return res["out"], res["its"]
