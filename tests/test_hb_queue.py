@@ -11,6 +11,7 @@ from jaxseat.engine._harmonic_balance import equilibrium_coeffs, newton, structu
 from jaxseat.engine._hb_form import balance_problem
 from jaxseat.engine._hb_linalg import basis
 from jaxseat.engine._hb_queue import queued_newton
+from jaxseat.engine._steady_state import STATUS_NONFINITE, STATUS_OK
 
 G = 9.81
 
@@ -63,9 +64,10 @@ def test_queue_gives_the_iterates_and_iteration_counts_of_plain_newton():
 @pytest.mark.slow  # two compiles of the whole independent grid (~1 min); run by .ci/run
 def test_queued_first_pass_gives_the_grid_of_the_batched_one(monkeypatch):
     """The independent HB grid with the first pass as a work queue (forced by a cache batch of 3
-    lanes) returns the same statuses, iterations and coefficients as with batched rows."""
-    models = jax.vmap(lambda m: jaxseat.FoamBlock(m, 10.0))(jnp.asarray([1.5, 2.5]))
-    accels = jnp.asarray([0.15, 0.1]) * G
+    lanes) returns the same statuses, iterations and coefficients as with batched rows; a row
+    without an equilibrium (500 kg) is flagged non-finite in both, and the other rows return."""
+    models = jax.vmap(lambda m: jaxseat.FoamBlock(m, 10.0))(jnp.asarray([1.5, 2.5, 500.0]))
+    accels = jnp.asarray([0.15, 0.1, 0.05]) * G
     freqs = jnp.linspace(2.0, 4.0, 5)
     st = jaxseat.SteadyStateSettings(harmonics=2)
     hb = HarmonicBalanceSettings(harmonics=4, samples=16, floquet="none", first_pass_iterations=6)
@@ -75,11 +77,13 @@ def test_queued_first_pass_gives_the_grid_of_the_batched_one(monkeypatch):
             lambda m, a: jaxseat.sweep_grid(m, a, freqs, st, "independent", method="harmonic_balance", hb=hb)
         )(models, accels)
 
-    assert not _hb_sweep._queued(2, 5)
+    assert not _hb_sweep._queued(3, 5)
     plain = grid()
     monkeypatch.setattr(_hb_sweep, "CACHE_LANES", 3)
-    assert _hb_sweep._queued(2, 5)
+    assert _hb_sweep._queued(3, 5)
     queued = grid()
-    assert np.asarray(queued.status).tolist() == np.asarray(plain.status).tolist()
+    status = np.asarray(queued.status).reshape(3, 5)
+    assert status.tolist() == np.asarray(plain.status).reshape(3, 5).tolist()
+    assert (status[2] == STATUS_NONFINITE).all() and (status[:2] == STATUS_OK).sum() >= 5
     assert np.asarray(queued.windows).tolist() == np.asarray(plain.windows).tolist()
     np.testing.assert_allclose(np.asarray(queued.coeffs), np.asarray(plain.coeffs), rtol=1e-10, atol=1e-14)

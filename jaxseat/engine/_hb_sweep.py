@@ -36,7 +36,13 @@ from ._harmonic_balance import HarmonicBalanceSettings, equilibrium_coeffs, harm
 from ._hb_form import balance_problem
 from ._hb_queue import queued_newton
 from ._model import Harmonic, SteadyStateModel
-from ._steady_state import STATUS_HB_UNVERIFIED, STATUS_OK, SteadyState, SteadyStateSettings
+from ._steady_state import (
+    STATUS_HB_UNVERIFIED,
+    STATUS_NONFINITE,
+    STATUS_OK,
+    SteadyState,
+    SteadyStateSettings,
+)
 
 
 def hb_steady_state(
@@ -200,7 +206,8 @@ def _first_pass(models, accels, freqs, settings, hb1: HarmonicBalanceSettings):
     cache batch, Newton runs as a work queue (:func:`~jaxseat.engine._hb_queue.queued_newton`)
     for all but the last iteration, and the solve from its iterates (``max_iterations`` 1)
     takes that iteration and everything after it: the same iterates, so the same results, as
-    the solve from the equilibrium, without a batch waiting for its slowest point."""
+    the solve from the equilibrium, without a batch waiting for its slowest point (a point whose
+    iterate turned non-finite in the queue keeps STATUS_NONFINITE)."""
     b, nf = accels.shape[0], freqs.shape[0]
     queue = _queued(b, nf) and hb1.max_iterations >= 2
     if queue:
@@ -229,7 +236,11 @@ def _first_pass(models, accels, freqs, settings, hb1: HarmonicBalanceSettings):
 
     first, coeffs = _map_rows(row, (models, accels, starts), b, nf)
     if queue:
-        first = dataclasses.replace(first, windows=first.windows + its.reshape(b, nf))
+        # The solve replaces a non-finite start by the equilibrium: keep the queue's verdict.
+        lost = ~jnp.all(jnp.isfinite(starts), axis=(-2, -1))
+        status = jnp.where(lost, STATUS_NONFINITE, first.status)
+        windows = first.windows + its.reshape(b, nf)
+        first = dataclasses.replace(first, windows=windows, status=status, converged=first.converged & ~lost)
     return first, coeffs
 
 
