@@ -36,8 +36,8 @@ def test_queue_gives_the_iterates_and_iteration_counts_of_plain_newton():
 
     @jax.jit
     def both(models, accels, freqs):
-        _, auxes, y_eqs = jax.vmap(prep)(models)
-        ys, its = queued_newton(models, auxes, y_eqs, accels, freqs, st, hb, lanes=3)
+        forms, auxes, y_eqs = jax.vmap(prep)(models)
+        ys, its = queued_newton(forms, auxes, y_eqs, accels, freqs, st, hb, lanes=3)
 
         def ref(model, accel):
             form, aux_b, y_eq = prep(model)
@@ -77,10 +77,10 @@ def test_queued_first_pass_gives_the_grid_of_the_batched_one(monkeypatch):
             lambda m, a: jaxseat.sweep_grid(m, a, freqs, st, "independent", method="harmonic_balance", hb=hb)
         )(models, accels)
 
-    assert not _hb_sweep._queued(3, 5)
+    assert not _hb_sweep._batched(3, 5)
     plain = grid()
     monkeypatch.setattr(_hb_sweep, "CACHE_LANES", 3)
-    assert _hb_sweep._queued(3, 5)
+    assert _hb_sweep._batched(3, 5)
     queued = grid()
     status = np.asarray(queued.status).reshape(3, 5)
     assert status.tolist() == np.asarray(plain.status).reshape(3, 5).tolist()

@@ -22,7 +22,6 @@ import jax.numpy as jnp
 from jaxtyping import Array, Float, Int
 
 from ._harmonic_balance import HarmonicBalanceSettings, equilibrium_coeffs, newton_step, structure_of
-from ._hb_form import BalanceForm, has_rate_offset
 from ._hb_linalg import basis
 from ._model import Harmonic
 from ._steady_state import SteadyStateSettings
@@ -33,7 +32,7 @@ def _row(tree, r):
 
 
 def queued_newton(
-    models,
+    forms,
     auxes,
     y_eqs: Float[Array, "b n"],
     accels,
@@ -45,8 +44,8 @@ def queued_newton(
     """Newton from the equilibrium for every (row, frequency) point of a grid on ``lanes`` lanes.
 
     Args:
-        models: physical models with a leading row axis (b); auxes, y_eqs: per row the balance's
-            aux (of :func:`~jaxseat.engine._hb_form.balance_problem`) and its equilibrium.
+        forms, auxes: per row (leading axis b) the model and aux harmonic balance works on
+            (:func:`~jaxseat.engine._hb_form.balance_problem`); y_eqs: their equilibria.
         accels: (b,) base accelerations (m/s²); freqs: (nf,) Hz; hb: the Newton settings
             (``max_iterations``, ``tol``, ``line_search``).
 
@@ -59,19 +58,15 @@ def queued_newton(
     k = min(lanes, n_pts)
     dt = y_eqs.dtype
     bas = basis(hb.harmonics, hb.samples, dt)
-    m0 = _row(models, 0)
-    form0 = BalanceForm(m0) if has_rate_offset(m0) else m0
-    structure = structure_of(form0, y_eqs.shape[-1])
+    structure = structure_of(_row(forms, 0), y_eqs.shape[-1])
 
     def start(idx):
         return equilibrium_coeffs(y_eqs[idx // nf], hb.harmonics)
 
     def step(idx, y):
         r = idx // nf
-        model = _row(models, r)
-        form = BalanceForm(model) if has_rate_offset(model) else model
         drive = Harmonic(freqs[idx % nf], accels[r])
-        o = newton_step(form, drive, _row(auxes, r), y, y_eqs[r], bas, hb, settings.atol, structure)
+        o = newton_step(_row(forms, r), drive, _row(auxes, r), y, y_eqs[r], bas, hb, settings.atol, structure)
         return o["y"], o["done"], o["finite"]
 
     idx0 = jnp.arange(k)

@@ -180,10 +180,21 @@ def _map_rows(fn, xs, rows: int, per_row: int):
     :data:`CACHE_LANES` lanes (``lax.map``), whose Newton working set stays in cache: the vmap of
     all 10⁴ foam-block lanes at once streamed every elimination step through memory (1.9 s against
     1.1 s per Newton iteration). Accelerators and sharded runs keep the one wide vmap."""
-    batch = max(1, CACHE_LANES // per_row)
-    if jax.default_backend() != "cpu" or jax.device_count() > 1 or rows <= batch:
+    if not _batched(rows, per_row):
         return jax.vmap(fn)(*xs)
+    batch = max(1, CACHE_LANES // per_row)
     return jax.lax.map(lambda x: fn(*x), xs, batch_size=batch)
+
+
+def _single_cpu() -> bool:
+    """Whether the computation runs on one CPU device (no accelerator, no sharding)."""
+    return jax.default_backend() == "cpu" and jax.device_count() == 1
+
+
+def _batched(rows: int, per_row: int) -> bool:
+    """Whether a grid's rows are split into cache-sized batches: on one CPU device, where the grid
+    has more rows than fit :data:`CACHE_LANES` lanes."""
+    return _single_cpu() and rows > max(1, CACHE_LANES // per_row)
 
 
 def _full_lanes() -> int:
@@ -191,13 +202,7 @@ def _full_lanes() -> int:
     runs as long as its slowest lane (up to 10 attempts of ``max_iterations``), and on a CPU the
     cost is per lane: on the foam-block 10⁴ grid the two full stages took 5.7 s + 9.3 s in chunks
     of 64 lanes and 3.6 s + 2.9 s in chunks of 8, with the same points converged."""
-    return 8 if jax.default_backend() == "cpu" and jax.device_count() == 1 else 64
-
-
-def _queued(rows: int, per_row: int) -> bool:
-    """Whether the first pass runs as a work queue: where :func:`_map_rows` would batch."""
-    single_cpu = jax.default_backend() == "cpu" and jax.device_count() == 1
-    return single_cpu and rows > max(1, CACHE_LANES // per_row)
+    return 8 if _single_cpu() else 64
 
 
 def _first_pass(models, accels, freqs, settings, hb1: HarmonicBalanceSettings):
@@ -209,32 +214,26 @@ def _first_pass(models, accels, freqs, settings, hb1: HarmonicBalanceSettings):
     the solve from the equilibrium, without a batch waiting for its slowest point (a point whose
     iterate turned non-finite in the queue keeps STATUS_NONFINITE)."""
     b, nf = accels.shape[0], freqs.shape[0]
-    queue = _queued(b, nf) and hb1.max_iterations >= 2
-    if queue:
-
-        def prep(model):
-            form, aux_b = balance_problem(model, model.prepare())
-            return aux_b, form.initial_state(aux_b)
-
-        auxes, y_eqs = jax.vmap(prep)(models)
+    queue = _batched(b, nf) and hb1.max_iterations >= 2
+    forms, auxes, starts = models, None, None
+    if queue:  # the solve from the queue's iterates takes the forms and auxes prepared for it
+        forms, auxes = jax.vmap(lambda m: balance_problem(m, m.prepare()))(models)
+        y_eqs = jax.vmap(lambda f, a: f.initial_state(a))(forms, auxes)
         hb_q = dataclasses.replace(hb1, max_iterations=hb1.max_iterations - 1)
-        ys, its = queued_newton(models, auxes, y_eqs, accels, freqs, settings, hb_q, CACHE_LANES)
+        ys, its = queued_newton(forms, auxes, y_eqs, accels, freqs, settings, hb_q, CACHE_LANES)
         starts = ys.reshape((b, nf) + ys.shape[1:])
         hb1 = dataclasses.replace(hb1, max_iterations=1)
-    else:
-        starts = jnp.zeros((b, nf, 0))
 
-    def row(model, accel, starts_row):
-        aux = model.prepare()
+    def row(model, aux, accel, starts_row):
+        aux = model.prepare() if aux is None else aux
 
         def point(f, y_s):
-            y_s = y_s if queue else None
             o = harmonic_balance(model, Harmonic(f, accel), settings, hb1, aux=aux, start=y_s)
             return o.to_steady_state(), o.state_coeffs
 
         return jax.vmap(point)(freqs, starts_row)
 
-    first, coeffs = _map_rows(row, (models, accels, starts), b, nf)
+    first, coeffs = _map_rows(row, (forms, auxes, accels, starts), b, nf)
     if queue:
         # The solve replaces a non-finite start by the equilibrium: keep the queue's verdict.
         lost = ~jnp.all(jnp.isfinite(starts), axis=(-2, -1))
