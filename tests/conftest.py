@@ -1,9 +1,35 @@
-"""Test configuration: all tests run in float64 (enabled here, never by ``import jaxseat``)."""
+"""Test configuration: all tests run in float64 (enabled here, never by ``import jaxseat``).
+
+Under pytest-xdist the workers share one XLA compilation cache for the run (a fresh temporary
+directory, removed at the end): most of the suite's time is compiling, and many programs (the
+seat's statics, the harmonic-balance solves) are compiled by tests on both workers. Results are
+not cached, only compiled programs, whose key includes the flags (x64) and the computation."""
+
+import os
+import shutil
+import tempfile
 
 import jax
 import pytest
 
 jax.config.update("jax_enable_x64", True)
+
+_CACHE_ENV = "JAXSEAT_TEST_XLA_CACHE"
+if os.environ.get(_CACHE_ENV) and os.environ.get("PYTEST_XDIST_WORKER"):
+    jax.config.update("jax_compilation_cache_dir", os.environ[_CACHE_ENV])
+
+
+def pytest_configure(config):
+    """On the xdist controller: a fresh cache directory for the workers of this run."""
+    if not hasattr(config, "workerinput") and getattr(config.option, "numprocesses", None):
+        os.environ[_CACHE_ENV] = config._jaxseat_xla_cache = tempfile.mkdtemp(prefix="jaxseat-xla-")
+
+
+def pytest_unconfigure(config):
+    cache = getattr(config, "_jaxseat_xla_cache", None)
+    if cache:
+        shutil.rmtree(cache, ignore_errors=True)
+        os.environ.pop(_CACHE_ENV, None)
 
 
 class SweepCalls:

@@ -3,6 +3,8 @@ two-pass (adaptive-H) independent sweep."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -24,20 +26,28 @@ G = 9.81
 
 
 @settings(max_examples=6, deadline=None)
-@given(n=st_.sampled_from([1, 5, 33, 45]), seed=st_.integers(0, 2**31 - 1), k=st_.integers(1, 2))
+@given(n=st_.sampled_from([1, 5, 17, 33, 45]), seed=st_.integers(0, 2**31 - 1), k=st_.integers(1, 2))
 def test_lu_solves_and_gives_the_determinant_sign(n, seed, k):
     """The plain-JAX LU with partial pivoting solves A x = b to roundoff and its sign equals
-    numpy's sign det A (random dense matrices, also with a zero leading pivot; sizes on both sides of
-    UNROLL_MAX = 40, the unrolled and the looped elimination; every size compiles anew)."""
+    numpy's sign det A (random dense matrices, also with a zero leading pivot; sizes drawn
+    from 1 to 45, the foam block's blocks at H = 8 and 2H (17, 33) among them; every size compiles
+    once)."""
     rng = np.random.default_rng(seed)
     a = rng.normal(size=(n, n))
     if n > 1:
         a[0, 0] = 0.0  # forces a row swap
     b = rng.normal(size=(n, k))
-    lu = lu_factor(jnp.asarray(a))
-    x = np.asarray(lu_solve(lu, jnp.asarray(b)))
-    assert np.max(np.abs(a @ x - b)) < 1e-9 * max(1.0, np.linalg.cond(a))
-    assert float(_lu_sign(lu)) == np.sign(np.linalg.det(a))
+    x, sign = _lu_jit(jnp.asarray(a), jnp.asarray(b))
+    assert np.max(np.abs(a @ np.asarray(x) - b)) < 1e-9 * max(1.0, np.linalg.cond(a))
+    assert float(sign) == np.sign(np.linalg.det(a))
+
+
+@jax.jit
+def _lu_jit(a, b):
+    """Solve and sign in one program: op by op, the unrolled elimination compiled every slice
+    shape on its own (35 s at n = 33, against 3 s jitted)."""
+    lu = lu_factor(a)
+    return lu_solve(lu, b), _lu_sign(lu)
 
 
 @pytest.mark.slow  # ~40 s (compiles the H and 2H balances of the two-pass sweep); the default
@@ -82,3 +92,37 @@ def test_neighbour_starts_pick_the_nearest_converged_frequency_of_the_row():
     # row 0: 3.0 -> 1.0 (|2.0|) vs 5.0 (|2.0|): the lower one; 2.0 -> 1.0; 4.2 -> 5.0
     assert got[0].tolist() == [1.0, 1.0, 1.0, 3.0, 3.0]
     assert got[1].tolist() == [5.0, 6.0, 7.0, 8.0, 9.0]
+
+
+@pytest.mark.slow  # ~20 s (three compiles of the solve with all its retries); run by .ci/run
+def test_traced_budgets_give_the_results_of_the_static_settings():
+    """The sweeps' re-solve stages run one compiled solve for their quick and full phases: its
+    ``iterations`` / ``attempts`` (traced) must give exactly the results of the static settings
+    they stand for (quick: the first pass's 12 iterations, no retries; full: every attempt). The
+    2.5 kg block at 0.2 g, started from the equilibrium; at 3.0 Hz Newton fails at H = 4, so
+    there the two budgets differ."""
+    model = jaxseat.FoamBlock(2.5, 10.0)
+    st = jaxseat.SteadyStateSettings(harmonics=2)
+    hb = HarmonicBalanceSettings(harmonics=4, samples=16, floquet="none", verify=False)
+    quick_hb = dataclasses.replace(hb, max_iterations=12, retry=False, homotopy=0)
+    accel = jnp.asarray(0.2 * G)
+    freqs = jnp.asarray([1.0, 3.0, 5.0])
+    y_eq = jnp.zeros((2 * hb.harmonics + 1, model.initial_state(model.prepare()).shape[0]))
+
+    def solve(hb_, **budget):
+        def one(f):
+            o = harmonic_balance(model, jaxseat.Harmonic(f, accel), st, hb_, start=y_eq, **budget)
+            return o.status, o.iterations, o.coeffs
+
+        return jax.vmap(one)(freqs)
+
+    traced = jax.jit(lambda it, tries: solve(hb, iterations=it, attempts=tries))
+    static_quick, static_full = jax.jit(lambda: solve(quick_hb))(), jax.jit(lambda: solve(hb))()
+    for got, want in ((traced(12, 1), static_quick), (traced(30, 1 << 20), static_full)):
+        assert np.asarray(got[0]).tolist() == np.asarray(want[0]).tolist()
+        assert np.asarray(got[1]).tolist() == np.asarray(want[1]).tolist()
+        np.testing.assert_allclose(np.asarray(got[2]), np.asarray(want[2]), rtol=1e-12, atol=0)
+    # 3.0 Hz does not converge at H = 4: the quick budget stops after its 12 iterations, the full
+    # one runs through the retry and both homotopies
+    assert np.asarray(static_quick[0]).tolist() == np.asarray(static_full[0]).tolist() == [0, 5, 0]
+    assert int(static_quick[1][1]) == 12 and int(static_full[1][1]) > 100  # measured 229

@@ -37,7 +37,7 @@ import dataclasses
 import equinox as eqx
 import jax
 import jax.numpy as jnp
-from jaxtyping import Array, Bool, Complex, Float, Int
+from jaxtyping import Array, ArrayLike, Bool, Complex, Float, Int
 
 from ._hb_form import balance_problem, physical_state
 from ._hb_linalg import Basis, basis, coupling, dense_jacobian, factor, hill_multipliers, solve
@@ -289,16 +289,20 @@ def newton_step(model, drive, aux, y, y_eq, b: Basis, hb: HarmonicBalanceSetting
     return dict(y=y_new, fac=fac, sig=sig, r=res, done=done, finite=finite)
 
 
-def newton(model, drive, aux, y_start, y_eq, b: Basis, hb: HarmonicBalanceSettings, atol, structure):
+def newton(
+    model, drive, aux, y_start, y_eq, b: Basis, hb: HarmonicBalanceSettings, atol, structure, limit=None
+):
     """Damped Newton on the balance from ``y_start`` (M, n); no parameter tangents (pass
-    stop-gradient copies). Returns dict(y, fac, sig, i, r, done, finite): ``fac`` factorizes the
+    stop-gradient copies), at most ``limit`` iterations (may be traced; default
+    ``hb.max_iterations``). Returns dict(y, fac, sig, i, r, done, finite): ``fac`` factorizes the
     Jacobian at the final iterate, sig the state sizes of the residual measure there."""
     m, n = y_start.shape
     dt = y_start.dtype
     omega = drive.omega
+    limit = hb.max_iterations if limit is None else limit
 
     def cond(c):
-        return (c["i"] < hb.max_iterations) & ~c["done"] & c["finite"]
+        return (c["i"] < limit) & ~c["done"] & c["finite"]
 
     def body(c):
         out = newton_step(model, drive, aux, c["y"], y_eq, b, hb, atol, structure)
@@ -385,6 +389,8 @@ def harmonic_balance(
     *,
     aux=None,
     start: Float[Array, "M n"] | None = None,
+    iterations: Int[ArrayLike, ""] | None = None,
+    attempts: Int[ArrayLike, ""] | None = None,
 ) -> HarmonicBalanceOrbit:
     """Periodic orbit of ``model`` under ``drive`` by harmonic balance (pure JAX, vmappable).
 
@@ -397,6 +403,11 @@ def harmonic_balance(
             ``state_coeffs``); default the static equilibrium, whose first Newton step is the
             linear response. With ``hb.retry`` a failed or unstable result from ``start`` is
             retried from the equilibrium.
+        iterations: Newton iterations per attempt at most, in place of ``hb.max_iterations``;
+            a traced value, so one compiled program serves several budgets (the sweeps' quick
+            and full re-solves).
+        attempts: attempts of the retry schedule (start, equilibrium, homotopy levels) at
+            most, in place of the whole schedule; traced, as ``iterations``.
 
     Differentiable in the model and drive (implicit function theorem, module docstring).
     """
@@ -416,11 +427,12 @@ def harmonic_balance(
     levels = jnp.asarray([x[:2] for x in sched], dt)
     origin = jnp.asarray([x[2] for x in sched])
     counts = jnp.asarray([x[3] for x in sched])
+    n_try = len(sched) if attempts is None else jnp.clip(attempts, 1, len(sched))
 
     def attempt(y_start, level):
         # Newton only: the one integration (Floquet, verification) follows at the accepted orbit.
         drive_l = Harmonic(drive_c.freq_hz * level[1], drive_c.accel * level[0], drive_c.phase)
-        c = newton(model_c, drive_l, aux_c, y_start, y_eq_c, b, hb, settings.atol, structure)
+        c = newton(model_c, drive_l, aux_c, y_start, y_eq_c, b, hb, settings.atol, structure, iterations)
         return dict(c, good=c["done"] & c["finite"] & (c["fac"]["sign"] > 0))
 
     def again(c):
@@ -438,9 +450,7 @@ def harmonic_balance(
     init = jax.tree.map(lambda s: jnp.zeros(s.shape, s.dtype), shapes)
     init["tries"] = jnp.asarray(0)
     init["best"] = _core(init)
-    res = jax.lax.while_loop(
-        lambda c: (c["tries"] == 0) | (~c["good"] & (c["tries"] < len(sched))), again, init
-    )
+    res = jax.lax.while_loop(lambda c: (c["tries"] == 0) | (~c["good"] & (c["tries"] < n_try)), again, init)
     use_best = ~res["good"] & res["best"]["done"]
     res = dict(res, **jax.tree.map(lambda a, b_: jnp.where(use_best, a, b_), res["best"], _core(res)))
     y_star, sig = res["y"], res["sig"]

@@ -138,11 +138,11 @@ def lu_factor(a: Float[Array, "n n"]):
     Not ``jax.scipy.linalg.lu_factor``: on CPU that calls LAPACK's getrf, whose OpenBLAS threads
     (for n ≥ 33) made each tiny factorization ~300× slower on a loaded 2-core machine, and a
     vmapped one inside the Newton while loop deadlocked XLA CPU at 500 lanes. Here n rank-1 updates
-    (a ``fori_loop``), batched under ``vmap``."""
+    (a ``fori_loop``), batched under ``vmap``. Not unrolled: an elimination unrolled over the
+    static size (updating only the trailing submatrix) ran the foam-block 10⁴ grid 8–12 % faster
+    but compiled 26 s longer (first call 77 s against 51 s)."""
     n = a.shape[-1]
     rows = jnp.arange(n)
-    if n <= UNROLL_MAX:
-        return _lu_unrolled(a)
 
     def body(k, c):
         a, perm, sign = c
@@ -157,32 +157,6 @@ def lu_factor(a: Float[Array, "n n"]):
         return a, perm, sign
 
     return jax.lax.fori_loop(0, n, body, (a, rows, jnp.ones((), a.dtype)))
-
-
-UNROLL_MAX = 40  # lu_factor unrolls the elimination up to this size (the program grows as n²)
-
-
-def _lu_unrolled(a):
-    """:func:`lu_factor` unrolled over the static size: each step updates only the trailing
-    submatrix (static slices), where the loop updates the whole matrix at every step."""
-    n = a.shape[-1]
-    perm = jnp.arange(n)
-    sign = jnp.ones((), a.dtype)
-    for k in range(n - 1):
-        sub = jnp.arange(n - k)
-        p = jnp.argmax(jnp.abs(a[k:, k]))
-        at_p = sub == p
-        row_p = jnp.sum(jnp.where(at_p[:, None], a[k:], 0.0), axis=0)
-        tail = jnp.where(at_p[:, None], a[k][None, :], a[k:])  # row p takes row k's place
-        perm_p = jnp.sum(jnp.where(at_p, perm[k:], 0))
-        perm_tail = jnp.where(at_p, perm[k], perm[k:])
-        perm = perm.at[k:].set(perm_tail.at[0].set(perm_p))
-        sign = jnp.where(p != 0, -sign, sign)
-        lk = tail[1:, k] / row_p[k]
-        rest = tail[1:, k + 1 :] - lk[:, None] * row_p[None, k + 1 :]
-        lower = jnp.concatenate([tail[1:, :k], lk[:, None], rest], axis=1)
-        a = jnp.concatenate([a[:k], row_p[None], lower], axis=0)
-    return a, perm, sign
 
 
 def lu_solve(lu, b: Array) -> Array:

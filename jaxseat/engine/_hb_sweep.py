@@ -7,9 +7,10 @@ Batches are multi-pass, because under ``vmap`` a while loop costs its slowest la
    (``independent``), or as the warm-started chain with retries (``up`` / ``down``).
 2. The points that failed are gathered, unconverged ones first, and re-solved in chunks in a
    while loop; a chunk costs its own slowest lane only, and a grid with no failures pays for none.
-   Each stage is first quick (the first pass's iteration limit, no retries; chunks of 1/16 of the
-   batch, at most 256 lanes), then, only where that failed, with all retries and homotopies
-   (chunks of at most 64 lanes):
+   Each stage is first quick (the first pass's iteration limit, no retries), then, only where
+   that failed, with all retries and homotopies; both phases in chunks of 1/16 of the grid, at
+   most 4 lanes on one CPU device and 64 elsewhere (:func:`_stage_lanes`), through one compiled
+   solve whose budget is a traced value:
 
    - stage 1 (``independent`` only), at H: the unconverged points, started from the converged
      point of the same row nearest in frequency (:func:`neighbour_starts`), as a sweep would;
@@ -95,37 +96,45 @@ def _converged(status: jax.Array) -> jax.Array:
     return (status == STATUS_OK) | (status == STATUS_HB_UNVERIFIED)
 
 
-def redo_points(solve_one, args, starts, first, redo, chunk: int):
-    """Re-solve the lanes where ``redo`` holds, in compacted chunks of ``chunk`` lanes (module
-    docstring): ``solve_one(*lane_args, start)`` → (SteadyState, extra), ``first`` the same pair
-    for every lane (``extra`` e.g. the state coefficients, or None), ``args`` arrays with a leading
-    lane axis, ``starts`` each lane's start coefficients. Unconverged lanes go first, so the slow
-    ones (homotopies) share chunks and the quick ones (converged at H, refined at 2H) too."""
-    n = redo.shape[0]
+def redo_points(solve_one, args, starts, first, redo, chunk: int, phases=(True, False)):
+    """Re-solve the lanes where ``redo(result)`` holds, in compacted chunks of ``chunk`` lanes, once
+    per phase (module docstring): ``solve_one(*lane_args, start, quick)`` → (SteadyState, extra)
+    with ``quick`` a traced bool (``phases``: quick first, then the full retries where that
+    failed; the solve is traced once for all phases), ``first`` the same pair for every lane
+    (``extra`` e.g. the state coefficients, or None), ``args`` arrays with a leading lane axis,
+    ``starts`` each lane's start coefficients. Unconverged lanes go first, so the slow ones
+    (homotopies) share chunks and the quick ones (converged at H, refined at 2H) too."""
+    n = jax.tree.leaves(first[0])[0].shape[0]
     k = chunk
-    key = jnp.where(redo, jnp.where(_converged(first[0].status), 1, 0), 2)
-    order = jnp.argsort(key, stable=True)
-    order = jnp.concatenate([order, jnp.zeros((-n) % k, order.dtype)])
-    count = jnp.sum(redo)
+    quick_of = jnp.asarray(phases)
+    pad = jnp.zeros((-n) % k, jnp.int32)
 
-    def body(c):
-        j, out = c
-        pos = j * k + jnp.arange(k)
-        sel = order[pos]
-        new = jax.vmap(solve_one)(*(a[sel] for a in args), starts[sel])
-        if first[1] is None:
-            new = (new[0], None)
-        old = jax.tree.map(lambda x: x[sel], out)
-        use = (pos < count) & _better(old[0], new[0])
+    def phase(p, out):
+        mask = redo(out[0])
+        key = jnp.where(mask, jnp.where(_converged(out[0].status), 1, 0), 2)
+        order = jnp.concatenate([jnp.argsort(key, stable=True).astype(jnp.int32), pad])
+        count = jnp.sum(mask)
 
-        def put(o, nw, ol):
-            m = use.reshape((k,) + (1,) * (nw.ndim - 1))
-            return o.at[sel].set(jnp.where(m, nw, ol))
+        def body(c):
+            j, out = c
+            pos = j * k + jnp.arange(k)
+            sel = order[pos]
+            quick = jnp.broadcast_to(quick_of[p], (k,))
+            new = jax.vmap(solve_one)(*(a[sel] for a in args), starts[sel], quick)
+            if first[1] is None:
+                new = (new[0], None)
+            old = jax.tree.map(lambda x: x[sel], out)
+            use = (pos < count) & _better(old[0], new[0])
 
-        return j + 1, jax.tree.map(put, out, new, old)
+            def put(o, nw, ol):
+                m = use.reshape((k,) + (1,) * (nw.ndim - 1))
+                return o.at[sel].set(jnp.where(m, nw, ol))
 
-    _, out = jax.lax.while_loop(lambda c: c[0] * k < count, body, (jnp.asarray(0), first))
-    return out
+            return j + 1, jax.tree.map(put, out, new, old)
+
+        return jax.lax.while_loop(lambda c: c[0] * k < count, body, (jnp.asarray(0), out))[1]
+
+    return jax.lax.fori_loop(0, len(phases), phase, first)
 
 
 def neighbour_starts(coeffs, status, freqs):
@@ -154,19 +163,27 @@ def _first_pass_settings(hb: HarmonicBalanceSettings) -> HarmonicBalanceSettings
     return dataclasses.replace(hb, retry=False, homotopy=0, max_iterations=it)
 
 
-def _second_solver(settings, hb, quick: bool, refine: bool = True):
-    """solve_one(model, aux, accel, freq, start) → (SteadyState, state coefficients) of the second
-    pass: at 2H and 2N where ``refine`` and ``hb.refine``; ``quick`` without retries and with the
-    first pass's iteration limit, else with all retries and homotopies."""
+def _stage_solver(settings, hb, refine: bool = True):
+    """solve_one(model, aux, accel, freq, start, quick) → (SteadyState, state coefficients) of a
+    re-solve stage: at 2H and 2N where ``refine`` and ``hb.refine``; with ``quick`` (traced) one
+    attempt of the first pass's iteration limit, else all retries and homotopies."""
     hb2 = second_pass_settings(hb) if refine else hb
-    if quick:
-        hb2 = _first_pass_settings(hb2)
+    it1 = _first_pass_settings(hb2).max_iterations
 
-    def one(model, aux, accel, f, y_s):
+    def one(model, aux, accel, f, y_s, quick):
         y_eq = equilibrium_coeffs(balance_equilibrium(model, aux), hb2.harmonics)
         y_s = pad_harmonics(y_s, hb2.harmonics)
         y_s = jnp.where(jnp.all(jnp.isfinite(y_s)), y_s, y_eq)
-        o = harmonic_balance(model, Harmonic(f, accel), settings, hb2, aux=aux, start=y_s)
+        o = harmonic_balance(
+            model,
+            Harmonic(f, accel),
+            settings,
+            hb2,
+            aux=aux,
+            start=y_s,
+            iterations=jnp.where(quick, it1, hb2.max_iterations),
+            attempts=jnp.where(quick, 1, 1 << 20),  # 1, or the whole schedule
+        )
         return o.to_steady_state(), o.state_coeffs
 
     return one
@@ -197,12 +214,15 @@ def _batched(rows: int, per_row: int) -> bool:
     return _single_cpu() and rows > max(1, CACHE_LANES // per_row)
 
 
-def _full_lanes() -> int:
-    """Lanes per chunk of the retries with homotopies: 8 on one CPU device, 64 elsewhere. A chunk
-    runs as long as its slowest lane (up to 10 attempts of ``max_iterations``), and on a CPU the
-    cost is per lane: on the foam-block 10⁴ grid the two full stages took 5.7 s + 9.3 s in chunks
-    of 64 lanes and 3.6 s + 2.9 s in chunks of 8, with the same points converged."""
-    return 8 if _single_cpu() else 64
+def _stage_lanes(n: int) -> int:
+    """Lanes per re-solve chunk for a grid of ``n`` points: 1/16 of it, at most 4 on one CPU
+    device, 64 elsewhere. A chunk runs as long as its slowest lane (the full retries: up to 10
+    attempts of ``max_iterations``; the quick phase: 2 to 12 iterations), and on a CPU the cost
+    is per lane. On the foam-block 10⁴ grid the whole independent sweep took 21.5 s with chunks
+    of 256 lanes (quick) and 8 (full), and with one width for both 18.2 s (8 lanes), 15.2 s (4),
+    16.8 s (2), the same points in every status. One width for the two phases lets them share
+    one compiled solve."""
+    return chunk_size(n, 4 if _single_cpu() else 64)
 
 
 def _first_pass(models, accels, freqs, settings, hb1: HarmonicBalanceSettings):
@@ -260,26 +280,24 @@ def hb_independent_grid(models, accels, freqs, settings, hb: HarmonicBalanceSett
     first, coeffs, starts = jax.tree.map(flat, (first, coeffs, starts))
 
     def lane(solver):
-        def one(i, f, y_s):
+        def one(i, f, y_s, quick):
             model = jax.tree.map(lambda x: x[i // nf] if eqx.is_array(x) else x, models)
-            return solver(model, model.prepare(), accels[i // nf], f, y_s)
+            return solver(model, model.prepare(), accels[i // nf], f, y_s, quick)
 
         return one
 
     args = (jnp.arange(b * nf), jnp.tile(freqs, b))
+    lanes = _stage_lanes(b * nf)
     # Stage 1, at H: the unconverged points from their nearest converged neighbour, quickly, then
     # what still fails with all retries.
-    ch, ch_full = chunk_size(b * nf), chunk_size(b * nf, _full_lanes())
-    out = first
-    for quick, size in ((True, ch), (False, ch_full)):
-        stage1 = lane(_second_solver(settings, hb, quick, refine=False))
-        out, coeffs = redo_points(stage1, args, starts, (out, coeffs), ~_converged(out.status), size)
+    stage1 = lane(_stage_solver(settings, hb, refine=False))
+    out, coeffs = redo_points(stage1, args, starts, (first, coeffs), lambda o: ~_converged(o.status), lanes)
     if hb.refine:
-        # Stage 2, at 2H: whatever is not trusted from its own coefficients, quickly, then with all
-        # retries (some orbits need 2H to converge at all, not only to pass the period check).
-        quick, full = lane(_second_solver(settings, hb, True)), lane(_second_solver(settings, hb, False))
-        out, _ = redo_points(quick, args, coeffs, (out, None), out.status != STATUS_OK, ch)
-        out, _ = redo_points(full, args, coeffs, (out, None), out.status != STATUS_OK, ch_full)
+        # Stage 2, at 2H: whatever is not trusted from its own coefficients (those of stage 1),
+        # quickly, then with all retries (some orbits need 2H to converge at all, not only to
+        # pass the period check).
+        stage2 = lane(_stage_solver(settings, hb))
+        out, _ = redo_points(stage2, args, coeffs, (out, None), lambda o: o.status != STATUS_OK, lanes)
     return jax.tree.map(lambda x: x.reshape((b, 1, nf) + x.shape[1:]), out)
 
 
@@ -312,14 +330,14 @@ def hb_sweep(
     _, (out, coeffs) = jax.lax.scan(step, y_const, (freqs, jnp.arange(freqs.shape[0])))
     if not hb.refine:
         return out
-    redo = out.status == STATUS_HB_UNVERIFIED
-    second = _second_solver(settings, hb, True)
+    second = _stage_solver(settings, hb)
     out, _ = redo_points(
-        lambda f, y: second(model, aux, accel, f, y),
+        lambda f, y, quick: second(model, aux, accel, f, y, quick),
         (freqs,),
         coeffs,
         (out, None),
-        redo,
-        chunk_size(redo.size),
+        lambda o: o.status == STATUS_HB_UNVERIFIED,
+        _stage_lanes(freqs.shape[0]),
+        phases=(True,),
     )
     return out
