@@ -290,16 +290,16 @@ def newton_step(model, drive, aux, y, y_eq, b: Basis, hb: HarmonicBalanceSetting
 
 
 def newton(
-    model, drive, aux, y_start, y_eq, b: Basis, hb: HarmonicBalanceSettings, atol, structure, limit=None
+    model, drive, aux, y_start, y_eq, b: Basis, hb: HarmonicBalanceSettings, atol, structure, iterations=None
 ):
     """Damped Newton on the balance from ``y_start`` (M, n); no parameter tangents (pass
-    stop-gradient copies), at most ``limit`` iterations (may be traced; default
+    stop-gradient copies), at most ``iterations`` iterations (may be traced; default
     ``hb.max_iterations``). Returns dict(y, fac, sig, i, r, done, finite): ``fac`` factorizes the
     Jacobian at the final iterate, sig the state sizes of the residual measure there."""
     m, n = y_start.shape
     dt = y_start.dtype
     omega = drive.omega
-    limit = hb.max_iterations if limit is None else limit
+    limit = hb.max_iterations if iterations is None else iterations
 
     def cond(c):
         return (c["i"] < limit) & ~c["done"] & c["finite"]

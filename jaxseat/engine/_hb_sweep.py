@@ -86,11 +86,6 @@ def _better(first: SteadyState, second: SteadyState) -> jax.Array:
     return _converged(second.status) | ~_converged(first.status)
 
 
-def chunk_size(n: int, most: int = 256) -> int:
-    """Lanes per second-pass chunk: 1/16 of the batch, 1 to ``most``."""
-    return max(1, min(most, n // 16, n))
-
-
 def _converged(status: jax.Array) -> jax.Array:
     """Newton converged (status OK, or converged but over ``defect_tol``)."""
     return (status == STATUS_OK) | (status == STATUS_HB_UNVERIFIED)
@@ -222,7 +217,7 @@ def _stage_lanes(n: int) -> int:
     of 256 lanes (quick) and 8 (full), and with one width for both 18.2 s (8 lanes), 15.2 s (4),
     16.8 s (2), the same points in every status. One width for the two phases lets them share
     one compiled solve."""
-    return chunk_size(n, 4 if _single_cpu() else 64)
+    return max(1, min(4 if _single_cpu() else 64, n // 16))
 
 
 def _first_pass(models, accels, freqs, settings, hb1: HarmonicBalanceSettings):
