@@ -94,6 +94,13 @@ def test_neighbour_starts_pick_the_nearest_converged_frequency_of_the_row():
     assert got[1].tolist() == [5.0, 6.0, 7.0, 8.0, 9.0]
 
 
+def test_budgets_below_one_are_refused():
+    model, drive = jaxseat.FoamBlock(2.5, 10.0), jaxseat.Harmonic(3.0, 0.1 * G)
+    for kw in ({"iterations": 0}, {"attempts": 0}):
+        with pytest.raises(ValueError, match=f"{next(iter(kw))} = 0 must be >= 1"):
+            harmonic_balance(model, drive, **kw)
+
+
 @pytest.mark.slow  # ~20 s (three compiles of the solve with all its retries); run by .ci/run
 def test_traced_budgets_give_the_results_of_the_static_settings():
     """The sweeps' re-solve stages run one compiled solve for their quick and full phases: its

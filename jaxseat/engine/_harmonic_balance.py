@@ -414,6 +414,9 @@ def harmonic_balance(
     settings = SteadyStateSettings() if settings is None else settings
     hb = HarmonicBalanceSettings() if hb is None else hb
     check_harmonics(settings, hb)
+    for name, v in (("iterations", iterations), ("attempts", attempts)):
+        if isinstance(v, int) and v < 1:
+            raise ValueError(f"harmonic_balance: {name} = {v} must be >= 1 (or None: from hb)")
     model, aux = balance_problem(model, aux)
     y_eq = model.initial_state(aux)
     dt = y_eq.dtype
