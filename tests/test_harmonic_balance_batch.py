@@ -133,3 +133,35 @@ def test_traced_budgets_give_the_results_of_the_static_settings():
     # one runs through the retry and both homotopies
     assert np.asarray(static_quick[0]).tolist() == np.asarray(static_full[0]).tolist() == [0, 5, 0]
     assert int(static_quick[1][1]) == 12 and int(static_full[1][1]) > 100  # measured 229
+
+
+@pytest.mark.slow  # ~30 s: three compiled sweeps
+def test_continuation_grid_equals_one_sweep_per_model():
+    """``sweep_grid(..., "both", method="harmonic_balance")`` over two blocks and levels equals
+    ``sweep`` of each member: the chains run as one vmap over batch × direction and the 2H stage
+    is compacted over the whole grid, so a wrong lane index or flip would mix members. Same
+    statuses and harmonics used; coefficients within 1e-9 of each member's largest (batched and
+    unbatched programs differ only by rounding). H = 4 leaves some orbits over the period-check
+    tolerance, so the 2H stage runs."""
+    freqs = jnp.asarray([2.6, 2.9, 3.2, 3.5])
+    masses, levels = jnp.asarray([2.5, 1.83]), jnp.asarray([0.2, 0.1]) * G
+    models = jax.vmap(lambda m: jaxseat.FoamBlock(m, 10.0))(masses)
+    st = jaxseat.SteadyStateSettings(harmonics=2)
+    hb = HarmonicBalanceSettings(harmonics=4, samples=32, floquet="none")
+    grid = jax.jit(
+        lambda: jaxseat.sweep_grid(models, levels, freqs, st, "both", method="harmonic_balance", hb=hb)
+    )()
+    assert set(np.asarray(grid.harmonics_used).ravel()) == {4, 8}  # the 2H stage ran
+    run = jax.jit(
+        lambda m, a: jaxseat.sweep(
+            jaxseat.FoamBlock(m, 10.0), a, freqs, st, "both", method="harmonic_balance", hb=hb
+        )
+    )
+    for i in range(2):
+        one = run(masses[i], levels[i])
+        np.testing.assert_array_equal(np.asarray(grid.status[i]), np.asarray(one.status))
+        np.testing.assert_array_equal(np.asarray(grid.harmonics_used[i]), np.asarray(one.harmonics_used))
+        c = np.nan_to_num(np.asarray(one.coeffs))
+        np.testing.assert_allclose(
+            np.nan_to_num(np.asarray(grid.coeffs[i])), c, rtol=0, atol=1e-9 * np.abs(c).max()
+        )

@@ -33,7 +33,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Bool, Complex, Float, Int
 
-from ._model import Harmonic, SteadyStateModel
+from ._model import Harmonic, SteadyStateModel, field
 from ._results import Status
 from ._shooting import sample_orbit, shooting
 from ._steady_state import (
@@ -124,7 +124,7 @@ def period_map(model: SteadyStateModel, accel, aux, settings: SteadyStateSetting
     drive = Harmonic(f, accel)
 
     def rhs(tau, yy, args):
-        return model.vector_field(tau / f, yy, drive, aux) / f
+        return field(model, tau / f, yy, drive, aux) / f
 
     sol = diffrax.diffeqsolve(
         diffrax.ODETerm(rhs),

@@ -41,7 +41,8 @@ from jaxtyping import Array, ArrayLike, Bool, Complex, Float, Int
 
 from ._hb_form import balance_problem, physical_state
 from ._hb_linalg import Basis, basis, coupling, dense_jacobian, factor, hill_multipliers, solve
-from ._model import Harmonic, SteadyStateModel
+from ._model import Harmonic, SteadyStateModel, field
+from ._model import outputs as model_outputs
 from ._shooting import monodromy
 from ._steady_state import (
     STATUS_HB_NOT_CONVERGED,
@@ -202,7 +203,7 @@ def residual(model: SteadyStateModel, drive: Harmonic, aux, y_coeffs, b: Basis):
     """Phase-time balance residual R = D Y − P f(τ/ω, E Y)/ω, same units as Y, shape (M, n)."""
     omega = drive.omega
     ys = b.E @ y_coeffs
-    fs = jax.vmap(lambda t, y: model.vector_field(t, y, drive, aux))(b.tau / omega, ys)
+    fs = jax.vmap(lambda t, y: field(model, t, y, drive, aux))(b.tau / omega, ys)
     return b.D @ y_coeffs - b.P @ fs / omega
 
 
@@ -213,7 +214,7 @@ def residual_coupling(model: SteadyStateModel, drive: Harmonic, aux, y_coeffs, b
     ys = b.E @ y_coeffs
 
     def f(t, y):
-        v = model.vector_field(t, y, drive, aux)
+        v = field(model, t, y, drive, aux)
         return v, v
 
     jac_s, fs = jax.vmap(jax.jacfwd(f, argnums=1, has_aux=True))(b.tau / omega, ys)  # (N,n,n), (N,n)
@@ -462,7 +463,7 @@ def harmonic_balance(
     y_coeffs = y_star + solve(res["fac"], r_live, b, structure)
     ys = b.E @ y_coeffs
     ts = b.tau / drive.omega
-    outs = jax.vmap(lambda t, yy: model.outputs(t, yy, drive, aux))(ts, ys)
+    outs = jax.vmap(lambda t, yy: model_outputs(model, t, yy, drive, aux))(ts, ys)
     coeffs = harmonic_coefficients(outs, hb.samples, settings.harmonics)
     ys_c = jax.lax.stop_gradient(ys)
     diag = orbit_diagnostics(model_c, aux_c, ys_c)

@@ -41,6 +41,7 @@ from ._harmonic_balance import (
 from ._hb_form import balance_problem, physical_state
 from ._hb_linalg import basis, factor, solve
 from ._model import Harmonic, SteadyStateModel
+from ._model import outputs as model_outputs
 from ._steady_state import STATUS_OK, SteadyStateSettings, harmonic_coefficients
 
 
@@ -215,7 +216,7 @@ def _branch(model, accel, aux, c, b, settings, hb, y_first, f0) -> Branch:
         y, f = jnp.where(ok, y, y_first), jnp.where(ok, f, f0)
         drive = Harmonic(f, accel)
         ys = b.E @ y
-        outs = jax.vmap(lambda t, yy: model.outputs(t, yy, drive, aux))(b.tau / drive.omega, ys)
+        outs = jax.vmap(lambda t, yy: model_outputs(model, t, yy, drive, aux))(b.tau / drive.omega, ys)
         coeffs = harmonic_coefficients(outs, hb.samples, settings.harmonics)
         diag = orbit_diagnostics(model_c, aux_c, ys)
         mult, _, _ = _floquet(

@@ -296,22 +296,13 @@ def hb_independent_grid(models, accels, freqs, settings, hb: HarmonicBalanceSett
     return jax.tree.map(lambda x: x.reshape((b, 1, nf) + x.shape[1:]), out)
 
 
-def hb_sweep(
-    model: SteadyStateModel,
-    accel,
-    freqs,
-    settings: SteadyStateSettings,
-    aux,
-    hb: HarmonicBalanceSettings | None = None,
-    report=None,
-) -> SteadyState:
-    """Sweep over ``freqs`` in the given order, each orbit started from the previous one's state
-    coefficients (a failed point restarts the next from the equilibrium). With ``hb.retry`` a start
-    that fails or lands on a saddle (past a fold) is retried from the equilibrium and then by the
-    homotopies, which land on a stable orbit as the physical sweep does. Points that converge but
-    fail their period check are re-solved afterwards at 2H (``hb.refine``) from their own orbit.
-    ``report(i)``, if given, is called inside the trace at step i. Returns stacked SteadyStates."""
-    hb = HarmonicBalanceSettings() if hb is None else hb
+def hb_chain(model, accel, freqs, settings, aux, hb: HarmonicBalanceSettings, report=None):
+    """The first pass of an up/down sweep: over ``freqs`` in the given order, each orbit started
+    from the previous one's state coefficients (a failed point restarts the next from the
+    equilibrium). With ``hb.retry`` a start that fails or lands on a saddle (past a fold) is
+    retried from the equilibrium and then by the homotopies, which land on a stable orbit as the
+    physical sweep does. ``report(i)``, if given, is called inside the trace at step i. Returns
+    (stacked SteadyStates, stacked state coefficients)."""
     y_const = equilibrium_coeffs(balance_equilibrium(model, aux), hb.harmonics)
 
     def step(y_start, xs):
@@ -322,17 +313,59 @@ def hb_sweep(
         nxt = jnp.where(orbit.converged, orbit.state_coeffs, y_const)
         return nxt, (orbit.to_steady_state(), orbit.state_coeffs)
 
-    _, (out, coeffs) = jax.lax.scan(step, y_const, (freqs, jnp.arange(freqs.shape[0])))
+    _, out = jax.lax.scan(step, y_const, (freqs, jnp.arange(freqs.shape[0])))
+    return out
+
+
+def hb_continuation_grid(models, accels, freqs, settings, labels, hb=None, report=None) -> SteadyState:
+    """Up/down sweeps (``labels``, e.g. ("up", "down")) over a batch of models and levels: the
+    chains (:func:`hb_chain`) vmapped over the batch and the directions, then the points that
+    converged but failed their period check re-solved at 2H (``hb.refine``) from their own orbit,
+    compacted over the whole (batch × direction × frequency) grid, so the refined solve is
+    batched once, not once per chain. Leaves have leading dims (batch, direction, freq), the
+    frequency axis in the order of ``freqs``."""
+    hb = HarmonicBalanceSettings() if hb is None else hb
+    b, nd, nf = accels.shape[0], len(labels), freqs.shape[0]
+    flip = [d == "down" for d in labels]
+    stacked = jnp.stack([freqs[::-1] if fl else freqs for fl in flip])
+    auxes = jax.vmap(lambda m: m.prepare())(models)
+
+    def chain(i):  # one vmap over batch × direction (a nested vmap would batch the chain twice)
+        pick = lambda x: x[i // nd] if eqx.is_array(x) else x  # noqa: E731
+        model, aux = jax.tree.map(pick, (models, auxes))
+        return hb_chain(model, accels[i // nd], stacked[i % nd], settings, aux, hb, report)
+
+    out = jax.vmap(chain)(jnp.arange(b * nd))
+    out, coeffs = jax.tree.map(lambda x: x.reshape((b, nd) + x.shape[1:]), out)
+    out, coeffs = jax.tree.map(
+        lambda x: jnp.stack([x[:, i, ::-1] if flip[i] else x[:, i] for i in range(nd)], 1), (out, coeffs)
+    )
     if not hb.refine:
         return out
-    second = _stage_solver(settings, hb)
-    out, _ = redo_points(
-        lambda f, y, quick: second(model, aux, accel, f, y, quick),
-        (freqs,),
-        coeffs,
-        (out, None),
-        lambda o: o.status == STATUS_HB_UNVERIFIED,
-        _stage_lanes(freqs.shape[0]),
-        phases=(True,),
+    per = nd * nf
+
+    def flat(x):
+        return x.reshape((b * per,) + x.shape[3:])
+
+    # A point that failed in its chain (e.g. at a resonance where the softening response folds)
+    # starts from its nearest converged neighbour; a converged one from its own orbit.
+    starts = neighbour_starts(
+        coeffs.reshape((b * nd, nf) + coeffs.shape[3:]), out.status.reshape(b * nd, nf), freqs
     )
-    return out
+    out, starts = jax.tree.map(flat, (out, starts.reshape((b, nd) + starts.shape[1:])))
+    second = _stage_solver(settings, hb)
+
+    def one(i, f, y_s, quick):
+        pick = lambda x: x[i // per] if eqx.is_array(x) else x  # noqa: E731
+        model, aux = jax.tree.map(pick, (models, auxes))
+        return second(model, aux, accels[i // per], f, y_s, quick)
+
+    out, _ = redo_points(
+        one,
+        (jnp.arange(b * per), jnp.tile(freqs, b * nd)),
+        starts,
+        (out, None),
+        lambda o: o.status != STATUS_OK,
+        _stage_lanes(b * per),
+    )
+    return jax.tree.map(lambda x: x.reshape((b, nd, nf) + x.shape[1:]), out)

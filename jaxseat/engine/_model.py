@@ -153,3 +153,29 @@ class SteadyStateModel(eqx.Module):
         i ≠ j, e.g. Prony states); (0, 0) (the default) claims no structure. Harmonic balance uses
         it to solve its Newton systems by block elimination down to the coordinates' size."""
         return (0, 0)
+
+
+@eqx.filter_jit
+def _field(model: SteadyStateModel, t, y, drive, aux):
+    return model.vector_field(t, y, drive, aux)
+
+
+@eqx.filter_jit
+def _outputs(model: SteadyStateModel, t, y, drive, aux):
+    return model.outputs(t, y, drive, aux)
+
+
+def field(model: SteadyStateModel, t, y, drive, aux) -> Float[Array, " n"]:
+    """``model.vector_field(t, y, drive, aux)`` through one jit wrapper (t cast to y's dtype).
+
+    Inside a larger trace, every call with the same model structure and argument types then
+    reuses one traced jaxpr, and vmap and autodiff reuse their transformed copies of it. The
+    seat's field takes about 0.7 s to trace, and one harmonic-balance sweep calls it a dozen
+    times (residual, Jacobian, line search, implicit step, period check, at H and 2H): its trace
+    fell from 29 to 21 s. The compiled program is the same."""
+    return _field(model, jnp.asarray(t, y.dtype), y, drive, aux)
+
+
+def outputs(model: SteadyStateModel, t, y, drive, aux) -> Float[Array, " n_out"]:
+    """``model.outputs(t, y, drive, aux)`` through one jit wrapper, as :func:`field`."""
+    return _outputs(model, jnp.asarray(t, y.dtype), y, drive, aux)

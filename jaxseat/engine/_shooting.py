@@ -41,6 +41,7 @@ from jaxtyping import Array, Bool, Complex, Float, Int
 
 from ._mode_guard import reverse_mode_error
 from ._model import Harmonic, SteadyStateModel
+from ._model import outputs as model_outputs
 from ._steady_state import (
     STATUS_NONFINITE,
     STATUS_OK,
@@ -97,7 +98,7 @@ def sample_orbit(model: SteadyStateModel, drive: Harmonic, y0, settings: SteadyS
     n = settings.samples_per_cycle
     ts = jnp.arange(n) * (period / n)
     ys, y_end, status, steps = integrate(model, drive, y0, period, settings, aux, ts)
-    outs = jax.vmap(lambda t, yy: model.outputs(t, yy, drive, aux))(ts, ys)
+    outs = jax.vmap(lambda t, yy: model_outputs(model, t, yy, drive, aux))(ts, ys)
     coeffs = harmonic_coefficients(outs, n, settings.harmonics)
     return coeffs, model.diagnostics(ys, aux), y_end, status, steps
 

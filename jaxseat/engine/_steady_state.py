@@ -19,7 +19,8 @@ import jax.numpy as jnp
 from jaxtyping import Array, Bool, Complex, Float, Int
 
 from ._mode_guard import reverse_mode_error
-from ._model import Harmonic, SteadyStateModel
+from ._model import Harmonic, SteadyStateModel, field
+from ._model import outputs as model_outputs
 from ._results import STEADY_STATE_STATUSES, Status
 
 # Integer aliases of the status codes of a steady state (``Status`` carries their messages).
@@ -151,7 +152,7 @@ class SteadyState(eqx.Module):
 
 def _rhs(t, y, args):
     model, drive, aux = args
-    return model.vector_field(t, y, drive, aux)
+    return field(model, t, y, drive, aux)
 
 
 def _status(result, y) -> Array:
@@ -296,7 +297,7 @@ def steady_state(
 
     def window(y):
         ys, y_end, status, steps = integrate(model, drive, y, t_window, settings, aux, ts)
-        outs = jax.vmap(lambda t, yy: model.outputs(t, yy, drive, aux))(ts, ys)
+        outs = jax.vmap(lambda t, yy: model_outputs(model, t, yy, drive, aux))(ts, ys)
         coeffs = harmonic_coefficients(outs, n, settings.harmonics)
         return y_end, status, steps, coeffs, model.diagnostics(ys, aux)
 

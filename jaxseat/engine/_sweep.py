@@ -49,19 +49,13 @@ def direction_labels(direction: str) -> tuple[str, ...]:
 def _continuation(
     model, accel, freqs, settings, aux, progress=None, method="transient", hb=None
 ) -> SteadyState:
-    if method in ("shooting", "harmonic_balance"):
-
-        def report(i):
-            report_step(progress, i)
-
-        if method == "harmonic_balance":
-            from ._hb_sweep import hb_sweep
-
-            return hb_sweep(model, accel, freqs, settings, aux, hb, report)
+    if method == "harmonic_balance":  # its chains run in hb_continuation_grid (sweep routes them)
+        raise ValueError("harmonic-balance sweeps run through jaxseat.engine.sweep or sweep_grid")
+    if method == "shooting":
         from ._shooting import shooting_sweep
 
         report_step(progress, 0)
-        return shooting_sweep(model, accel, freqs, settings, aux, report)
+        return shooting_sweep(model, accel, freqs, settings, aux, lambda i: report_step(progress, i))
     solve = _solver(method)
     y_eq = model.initial_state(aux)
 
@@ -102,12 +96,10 @@ def sweep(
     """
     settings = SteadyStateSettings() if settings is None else settings
     labels = direction_labels(direction)
-    if direction == "independent" and method == "harmonic_balance":
+    if method == "harmonic_balance":
         # multi-pass batch (a hard point costs its own chunk only); it prepares the model itself
-        from ._hb_sweep import hb_independent_grid
-
         one = jax.tree.map(lambda x: x[None] if eqx.is_array(x) else x, model)
-        out = hb_independent_grid(one, jnp.asarray(accel)[None], freqs, settings, hb)
+        out = _hb_grid(one, jnp.asarray(accel)[None], freqs, settings, direction, progress, hb)
         return jax.tree.map(lambda x: x[0], out)
     aux = model.prepare()
     if direction == "independent":
@@ -146,12 +138,21 @@ def sweep_grid(
     return _sweep_grid(models, accels, freqs, settings, direction, progress_token(progress), method, hb)
 
 
+def _hb_grid(models, accels, freqs, settings, direction, progress, hb) -> SteadyState:
+    """Harmonic balance over a batch: the second pass compacted over the whole grid."""
+    from ._hb_sweep import hb_continuation_grid, hb_independent_grid
+
+    if direction == "independent":
+        return hb_independent_grid(models, accels, freqs, settings, hb)
+    labels = direction_labels(direction)
+    report = lambda i: report_step(progress, i)  # noqa: E731
+    return hb_continuation_grid(models, accels, freqs, settings, labels, hb, report)
+
+
 @eqx.filter_jit
 def _sweep_grid(models, accels, freqs, settings, direction, token, method, hb) -> SteadyState:
-    if method == "harmonic_balance" and direction == "independent":  # compacted over the grid
-        from ._hb_sweep import hb_independent_grid
-
-        return hb_independent_grid(models, accels, freqs, settings, hb)
+    if method == "harmonic_balance":
+        return _hb_grid(models, accels, freqs, settings, direction, token, hb)
     return jax.vmap(
         lambda m, a: sweep(m, a, freqs, settings, direction, progress=token, method=method, hb=hb)
     )(models, accels)

@@ -42,15 +42,67 @@ def modes_config() -> dict:
     return {"model": "seat_occupant", "analysis": {"kind": "modes"}, "run": {"progress": False}}
 
 
+SPOT_FREQ_HZ = (3.0, 5.75, 8.0, 12.0)  # the transient spot check: the 0.02 g peaks and two flanks
+
+
 def seat_response_config() -> dict:
-    """The one seat frequency-response run behind Figs. 10–12."""
+    """The one seat frequency-response run behind Figs. 10–12: harmonic balance (H = 8, N = 64,
+    no Floquet multipliers: the figures do not use them; every orbit's period check is kept)."""
     return {
         "model": "seat_occupant",
         "excitation": {"accel_g": list(SEAT_LEVELS)},
-        "sweep": {"freq_hz": dict(SEAT_FREQ_HZ), "direction": "up", "harmonics": 3},
+        "sweep": {
+            "freq_hz": dict(SEAT_FREQ_HZ),
+            "direction": "up",
+            "harmonics": 3,
+            "method": "harmonic_balance",
+        },
+        "harmonic_balance": {"floquet": "none"},
         "analysis": {"kind": "frequency_response"},
         "run": {"progress": False},
     }
+
+
+def spot_check_config() -> dict:
+    """The transient method at :data:`SPOT_FREQ_HZ` (every level, each point from the static
+    equilibrium): an independent check of the harmonic-balance sweep."""
+    return {
+        "model": "seat_occupant",
+        "excitation": {"accel_g": list(SEAT_LEVELS)},
+        "sweep": {"freq_hz": list(SPOT_FREQ_HZ), "direction": "independent", "harmonics": 3},
+        "analysis": {"kind": "frequency_response"},
+        "run": {"progress": False},
+    }
+
+
+SPOT_OUTPUTS = ("hip_z", "hip_x", "sth_vertical", "sth_fore_aft")
+
+
+def measure_spot_check(fr: xr.Dataset, spot: xr.Dataset) -> dict:
+    """Harmonic-1 (STH: ratio) differences of the transient spot points from the sweep, relative
+    to the largest value of the same level's sweep, at the points where both are trusted."""
+    a = fr.isel(direction=0).sel(freq_hz=list(SPOT_FREQ_HZ), method="nearest")
+    b = spot.isel(direction=0)
+
+    def trusted(d):
+        return (d["status"].values == 0) & d["converged"].values.astype(bool)
+
+    both = trusted(a) & trusted(b)
+    out: dict = {
+        "points": int(both.size),
+        "compared": int(both.sum()),
+        "transient_converged": int(trusted(b).sum()),
+    }
+    for var in SPOT_OUTPUTS:
+        xa, xb = a[var], b[var]
+        if "harmonic" in xa.dims:
+            xa, xb = xa.sel(harmonic=1), xb.sel(harmonic=1)
+        full = fr.isel(direction=0)[var]
+        full = full.sel(harmonic=1) if "harmonic" in full.dims else full
+        scale = full.max("freq_hz").values[:, None]
+        rel = np.abs(xa.values - xb.values) / scale
+        out[f"{var}_max_rel_diff"] = rounded(np.nanmax(np.where(both, rel, np.nan))) if both.any() else None
+    return out
 
 
 # --- measurements ------------------------------------------------------------------------------
@@ -198,6 +250,17 @@ def reproduce_seat(outdir: Path, progress: bool = True) -> dict:
         t0,
     )
     t0 = time.perf_counter()
+    spot = run(spot_check_config(), progress=False)
+    write_dataset(spot, outdir / "seat_spot_check", "transient spot check of the harmonic-balance sweep")
+    summary["spot_check"] = measure_spot_check(fr, spot)
+    walls["spot_check"] = rounded(time.perf_counter() - t0)
+    sc = summary["spot_check"]
+    log(
+        f"seat_spot_check.nc  transient at {len(SPOT_FREQ_HZ)} frequencies per level, "
+        f"{sc['compared']} of {sc['points']} compared, hip_z within {sc['hip_z_max_rel_diff']}",
+        t0,
+    )
+    t0 = time.perf_counter()
     resp = measure_seat_response(fr, modes_hz)
     summary.update(resp)
     g0 = SEAT_LEVELS[0]
@@ -229,4 +292,4 @@ def reproduce_seat(outdir: Path, progress: bool = True) -> dict:
     return summary
 
 
-__all__ = ["reproduce_seat", "seat_response_config", "measure_seat_response"]
+__all__ = ["reproduce_seat", "seat_response_config", "spot_check_config", "measure_seat_response"]
