@@ -18,8 +18,10 @@ Batches are multi-pass, because under ``vmap`` a while loop costs its slowest la
      (mostly converged orbits over ``hb.defect_tol`` in their period check, i.e. truncation),
      from their own coefficients, zero-padded.
 
-   Up/down sweeps use the quick stage 2 for the points that failed their period check (their
-   retries are part of the chain).
+   Up/down sweeps (:func:`hb_continuation_grid`) use the quick stage 2 for the points that
+   failed their period check, from their own orbit, and for those that did not converge in
+   their chain, from their nearest converged neighbour (their full retries are part of the
+   chain).
 
 A second-pass result replaces the first unless it is worse (the first was converged and the
 second is not). A grid (:func:`hb_independent_grid`) is compacted as a whole, not per model.
@@ -348,7 +350,7 @@ def hb_continuation_grid(models, accels, freqs, settings, labels, hb=None, repor
         return x.reshape((b * per,) + x.shape[3:])
 
     # A point that failed in its chain (e.g. at a resonance where the softening response folds)
-    # starts from its nearest converged neighbour; a converged one from its own orbit.
+    # starts from its nearest converged neighbour, a converged one from its own orbit; quickly.
     starts = neighbour_starts(
         coeffs.reshape((b * nd, nf) + coeffs.shape[3:]), out.status.reshape(b * nd, nf), freqs
     )
@@ -367,5 +369,6 @@ def hb_continuation_grid(models, accels, freqs, settings, labels, hb=None, repor
         (out, None),
         lambda o: o.status != STATUS_OK,
         _stage_lanes(b * per),
+        phases=(True,),  # quick only: the chains had their retries (full ones cost 26 s, gained 0)
     )
     return jax.tree.map(lambda x: x.reshape((b, nd, nf) + x.shape[1:]), out)

@@ -214,6 +214,13 @@ def _fig11_freqs(fig10: dict) -> list[float]:
     return fs
 
 
+def _spot_check(fr: xr.Dataset, outdir: Path) -> dict:
+    """Run the transient spot check (:func:`spot_check_config`), write it, measure it."""
+    spot = run(spot_check_config(), progress=False)
+    write_dataset(spot, outdir / "seat_spot_check", "transient spot check of the harmonic-balance sweep")
+    return measure_spot_check(fr, spot)
+
+
 # --- driver ------------------------------------------------------------------------------------
 def reproduce_seat(outdir: Path, progress: bool = True) -> dict:
     """Write Figs. 10–12, the equilibrium posture and the modes table (PNG/MD + NetCDF + TOML)
@@ -250,14 +257,11 @@ def reproduce_seat(outdir: Path, progress: bool = True) -> dict:
         t0,
     )
     t0 = time.perf_counter()
-    spot = run(spot_check_config(), progress=False)
-    write_dataset(spot, outdir / "seat_spot_check", "transient spot check of the harmonic-balance sweep")
-    summary["spot_check"] = measure_spot_check(fr, spot)
+    summary["spot_check"] = _spot_check(fr, outdir)
     walls["spot_check"] = rounded(time.perf_counter() - t0)
     sc = summary["spot_check"]
     log(
-        f"seat_spot_check.nc  transient at {len(SPOT_FREQ_HZ)} frequencies per level, "
-        f"{sc['compared']} of {sc['points']} compared, hip_z within {sc['hip_z_max_rel_diff']}",
+        f"seat_spot_check.nc  {sc['compared']} of {sc['points']} compared, hip_z {sc['hip_z_max_rel_diff']}",
         t0,
     )
     t0 = time.perf_counter()
