@@ -209,3 +209,47 @@ def test_modes_figure_draws_every_mode_shape(monkeypatch):
     bar_text = " ".join(t.get_text() for t in axes[0].texts)
     assert all(lab in bar_text for lab in labels)
     assert "knee" in " ".join(t.get_text() for t in axes[1].texts)  # points named on the panels
+
+
+def _spot_datasets():
+    """A synthetic sweep (2-16 Hz, 3 levels) and spot datasets taken from it at the spot
+    frequencies, in the layout of the seat's frequency response."""
+    import xarray as xr
+
+    from jaxseat.reproduce._seat import SPOT_FREQ_HZ
+
+    freqs = np.arange(2.0, 16.01, 0.25)
+    levels = [0.02, 0.05, 0.1]
+    rng = np.random.default_rng(0)
+    coords = {"direction": ["up"], "accel_g": levels, "freq_hz": freqs, "harmonic": [0, 1, 2, 3]}
+    dims3, dims4 = ("direction", "accel_g", "freq_hz"), ("direction", "accel_g", "freq_hz", "harmonic")
+    data = {v: (dims4, rng.uniform(0.5, 1.0, (1, 3, freqs.size, 4))) for v in ("hip_z", "hip_x")}
+    data |= {v: (dims3, rng.uniform(0.5, 1.0, (1, 3, freqs.size))) for v in ("sth_vertical", "sth_fore_aft")}
+    data |= {
+        "status": (dims3, np.zeros((1, 3, freqs.size), np.int32)),
+        "converged": (dims3, np.ones((1, 3, freqs.size), bool)),
+    }
+    fr = xr.Dataset(data, coords=coords)
+    spot = fr.sel(freq_hz=list(SPOT_FREQ_HZ)).copy(deep=True)
+    spot = spot.assign_coords(direction=["independent"])
+    return fr, spot
+
+
+def test_spot_check_measures_harmonic_one_against_the_level_maximum():
+    """measure_spot_check: the difference at harmonic 1 relative to the largest harmonic-1 value
+    of the same level's sweep, only where both methods are trusted (status 0 and converged);
+    harmonic 0 differences do not count; a spot frequency off the sweep's grid is an error."""
+    from jaxseat.reproduce._seat import measure_spot_check
+
+    fr, spot = _spot_datasets()
+    scale = float(fr["hip_z"].sel(harmonic=1, accel_g=0.05).max())
+    spot["hip_z"].loc[{"accel_g": 0.05, "freq_hz": 8.0, "harmonic": 1}] += 2e-3 * scale
+    spot["hip_z"].loc[{"accel_g": 0.02, "harmonic": 0}] += 1.0  # the mean is not compared
+    spot["hip_x"].loc[{"accel_g": 0.1, "freq_hz": 3.0, "harmonic": 1}] += 5.0  # an untrusted point
+    spot["status"].loc[{"accel_g": 0.1, "freq_hz": 3.0}] = 5
+    out = measure_spot_check(fr, spot)
+    assert (out["points"], out["compared"], out["transient_converged"]) == (12, 11, 11)
+    assert out["hip_z_max_rel_diff"] == pytest.approx(2e-3, rel=1e-3)
+    assert out["hip_x_max_rel_diff"] == 0.0 and out["sth_vertical_max_rel_diff"] == 0.0
+    with pytest.raises(KeyError):
+        measure_spot_check(fr.sel(freq_hz=fr["freq_hz"] != 5.75), spot)

@@ -155,6 +155,23 @@ def neighbour_starts(coeffs, status, freqs):
     return jnp.take_along_axis(coeffs, chosen[:, :, None, None], axis=1)
 
 
+def _member(tree, k):
+    """Member ``k`` (may be traced) of a batched pytree (models, auxes): every array leaf
+    indexed along its leading axis, the rest (static fields) as they are."""
+    return jax.tree.map(lambda x: x[k] if eqx.is_array(x) else x, tree)
+
+
+def _lane_solver(solver, models, auxes, accels, per: int):
+    """``solver`` (a :func:`_stage_solver`) as ``one(i, freq, start, quick)`` for lane i of a
+    flattened grid whose rows hold ``per`` lanes each: row i // per's model, aux and level."""
+
+    def one(i, f, y_s, quick):
+        model, aux = _member((models, auxes), i // per)
+        return solver(model, aux, accels[i // per], f, y_s, quick)
+
+    return one
+
+
 def _first_pass_settings(hb: HarmonicBalanceSettings) -> HarmonicBalanceSettings:
     it = min(hb.max_iterations, hb.first_pass_iterations)
     return dataclasses.replace(hb, retry=False, homotopy=0, max_iterations=it)
@@ -222,7 +239,7 @@ def _stage_lanes(n: int) -> int:
     return max(1, min(4 if _single_cpu() else 64, n // 16))
 
 
-def _first_pass(models, accels, freqs, settings, hb1: HarmonicBalanceSettings):
+def _first_pass(models, auxes, accels, freqs, settings, hb1: HarmonicBalanceSettings):
     """Every point of the grid from the equilibrium with the first pass's settings: (SteadyState,
     state coefficients), leading dims (row, freq). On one CPU device with more points than a
     cache batch, Newton runs as a work queue (:func:`~jaxseat.engine._hb_queue.queued_newton`)
@@ -232,9 +249,9 @@ def _first_pass(models, accels, freqs, settings, hb1: HarmonicBalanceSettings):
     iterate turned non-finite in the queue keeps STATUS_NONFINITE)."""
     b, nf = accels.shape[0], freqs.shape[0]
     queue = _batched(b, nf) and hb1.max_iterations >= 2
-    forms, auxes, starts = models, None, None
+    forms, starts = models, None
     if queue:  # the solve from the queue's iterates takes the forms and auxes prepared for it
-        forms, auxes = jax.vmap(lambda m: balance_problem(m, m.prepare()))(models)
+        forms, auxes = jax.vmap(balance_problem)(models, auxes)
         y_eqs = jax.vmap(lambda f, a: f.initial_state(a))(forms, auxes)
         hb_q = dataclasses.replace(hb1, max_iterations=hb1.max_iterations - 1)
         ys, its = queued_newton(forms, auxes, y_eqs, accels, freqs, settings, hb_q, CACHE_LANES)
@@ -242,8 +259,6 @@ def _first_pass(models, accels, freqs, settings, hb1: HarmonicBalanceSettings):
         hb1 = dataclasses.replace(hb1, max_iterations=1)
 
     def row(model, aux, accel, starts_row):
-        aux = model.prepare() if aux is None else aux
-
         def point(f, y_s):
             o = harmonic_balance(model, Harmonic(f, accel), settings, hb1, aux=aux, start=y_s)
             return o.to_steady_state(), o.state_coeffs
@@ -268,7 +283,8 @@ def hb_independent_grid(models, accels, freqs, settings, hb: HarmonicBalanceSett
     hb1 = _first_pass_settings(hb)
 
     b, nf = accels.shape[0], freqs.shape[0]
-    first, coeffs = _first_pass(models, accels, freqs, settings, hb1)
+    auxes = jax.vmap(lambda m: m.prepare())(models)  # once per model, not per re-solved lane
+    first, coeffs = _first_pass(models, auxes, accels, freqs, settings, hb1)
     starts = neighbour_starts(coeffs, first.status, freqs)
 
     def flat(x):
@@ -277,11 +293,7 @@ def hb_independent_grid(models, accels, freqs, settings, hb: HarmonicBalanceSett
     first, coeffs, starts = jax.tree.map(flat, (first, coeffs, starts))
 
     def lane(solver):
-        def one(i, f, y_s, quick):
-            model = jax.tree.map(lambda x: x[i // nf] if eqx.is_array(x) else x, models)
-            return solver(model, model.prepare(), accels[i // nf], f, y_s, quick)
-
-        return one
+        return _lane_solver(solver, models, auxes, accels, nf)
 
     args = (jnp.arange(b * nf), jnp.tile(freqs, b))
     lanes = _stage_lanes(b * nf)
@@ -321,10 +333,11 @@ def hb_chain(model, accel, freqs, settings, aux, hb: HarmonicBalanceSettings, re
 
 def hb_continuation_grid(models, accels, freqs, settings, labels, hb=None, report=None) -> SteadyState:
     """Up/down sweeps (``labels``, e.g. ("up", "down")) over a batch of models and levels: the
-    chains (:func:`hb_chain`) vmapped over the batch and the directions, then the points that
-    converged but failed their period check re-solved at 2H (``hb.refine``) from their own orbit,
-    compacted over the whole (batch × direction × frequency) grid, so the refined solve is
-    batched once, not once per chain. Leaves have leading dims (batch, direction, freq), the
+    chains (:func:`hb_chain`) vmapped over the batch and the directions, then the points not
+    trusted re-solved quickly at 2H (``hb.refine``): those that failed their period check from
+    their own orbit, those that did not converge from their nearest converged neighbour. The
+    re-solve is compacted over the whole (batch × direction × frequency) grid, so it is batched
+    once, not once per chain. Leaves have leading dims (batch, direction, freq), the
     frequency axis in the order of ``freqs``."""
     hb = HarmonicBalanceSettings() if hb is None else hb
     b, nd, nf = accels.shape[0], len(labels), freqs.shape[0]
@@ -333,15 +346,14 @@ def hb_continuation_grid(models, accels, freqs, settings, labels, hb=None, repor
     auxes = jax.vmap(lambda m: m.prepare())(models)
 
     def chain(i):  # one vmap over batch × direction (a nested vmap would batch the chain twice)
-        pick = lambda x: x[i // nd] if eqx.is_array(x) else x  # noqa: E731
-        model, aux = jax.tree.map(pick, (models, auxes))
+        model, aux = _member((models, auxes), i // nd)
         return hb_chain(model, accels[i // nd], stacked[i % nd], settings, aux, hb, report)
 
-    out = jax.vmap(chain)(jnp.arange(b * nd))
-    out, coeffs = jax.tree.map(lambda x: x.reshape((b, nd) + x.shape[1:]), out)
-    out, coeffs = jax.tree.map(
-        lambda x: jnp.stack([x[:, i, ::-1] if flip[i] else x[:, i] for i in range(nd)], 1), (out, coeffs)
-    )
+    def in_freq_order(x):  # (b·nd, nf, ...) -> (b, nd, nf, ...), down sweeps flipped back
+        x = x.reshape((b, nd) + x.shape[1:])
+        return jnp.stack([x[:, i, ::-1] if flip[i] else x[:, i] for i in range(nd)], 1)
+
+    out, coeffs = jax.tree.map(in_freq_order, jax.vmap(chain)(jnp.arange(b * nd)))
     if not hb.refine:
         return out
     per = nd * nf
@@ -353,17 +365,10 @@ def hb_continuation_grid(models, accels, freqs, settings, labels, hb=None, repor
     # starts from its nearest converged neighbour, a converged one from its own orbit; quickly.
     starts = neighbour_starts(
         coeffs.reshape((b * nd, nf) + coeffs.shape[3:]), out.status.reshape(b * nd, nf), freqs
-    )
-    out, starts = jax.tree.map(flat, (out, starts.reshape((b, nd) + starts.shape[1:])))
-    second = _stage_solver(settings, hb)
-
-    def one(i, f, y_s, quick):
-        pick = lambda x: x[i // per] if eqx.is_array(x) else x  # noqa: E731
-        model, aux = jax.tree.map(pick, (models, auxes))
-        return second(model, aux, accels[i // per], f, y_s, quick)
-
+    ).reshape((b * per,) + coeffs.shape[3:])
+    out = jax.tree.map(flat, out)
     out, _ = redo_points(
-        one,
+        _lane_solver(_stage_solver(settings, hb), models, auxes, accels, per),
         (jnp.arange(b * per), jnp.tile(freqs, b * nd)),
         starts,
         (out, None),

@@ -81,11 +81,15 @@ SPOT_OUTPUTS = ("hip_z", "hip_x", "sth_vertical", "sth_fore_aft")
 def measure_spot_check(fr: xr.Dataset, spot: xr.Dataset) -> dict:
     """Harmonic-1 (STH: ratio) differences of the transient spot points from the sweep, relative
     to the largest value of the same level's sweep, at the points where both are trusted."""
-    a = fr.isel(direction=0).sel(freq_hz=list(SPOT_FREQ_HZ), method="nearest")
+    sweep = fr.isel(direction=0)
+    a = sweep.sel(freq_hz=list(SPOT_FREQ_HZ), method="nearest", tolerance=1e-9)  # on the sweep's grid
     b = spot.isel(direction=0)
 
     def trusted(d):
         return (d["status"].values == 0) & d["converged"].values.astype(bool)
+
+    def first(x):  # harmonic 1 where there are harmonics, as (level, frequency)
+        return (x.sel(harmonic=1) if "harmonic" in x.dims else x).transpose("accel_g", "freq_hz")
 
     both = trusted(a) & trusted(b)
     out: dict = {
@@ -94,13 +98,8 @@ def measure_spot_check(fr: xr.Dataset, spot: xr.Dataset) -> dict:
         "transient_converged": int(trusted(b).sum()),
     }
     for var in SPOT_OUTPUTS:
-        xa, xb = a[var], b[var]
-        if "harmonic" in xa.dims:
-            xa, xb = xa.sel(harmonic=1), xb.sel(harmonic=1)
-        full = fr.isel(direction=0)[var]
-        full = full.sel(harmonic=1) if "harmonic" in full.dims else full
-        scale = full.max("freq_hz").values[:, None]
-        rel = np.abs(xa.values - xb.values) / scale
+        scale = first(sweep[var]).max("freq_hz").values[:, None]
+        rel = np.abs(first(a[var]).values - first(b[var]).values) / scale
         out[f"{var}_max_rel_diff"] = rounded(np.nanmax(np.where(both, rel, np.nan))) if both.any() else None
     return out
 
