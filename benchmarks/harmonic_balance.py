@@ -27,7 +27,9 @@ frequencies 2–16 Hz in 0.25 Hz steps, 57 per level; ``--seat-freqs`` fewer), u
 (block elimination through ``SeatOccupant.state_structure``), as one independent HB grid, and by
 the transient method, in the same process (``--floquet`` applies to the seat too); converged
 counts with reasons; harmonic-1 amplitudes of HB against shooting
-(started from the HB orbit, rtol 1e-10) at ``--seat-spots`` frequencies per level.
+(started from the HB orbit, rtol 1e-10) at ``--seat-spots`` frequencies per level (default: every
+frequency; secant shooting does not converge where foam elements lift off, and those spots are
+counted and left out).
 
 Machine: the project's 2-core CPU, shared with other jobs; figures are ratios measured in one
 process, not absolute rates. Run ``python benchmarks/harmonic_balance.py [--quick] [--seat]``.
@@ -282,7 +284,9 @@ def main():
     p.add_argument("--scipy-points", type=int, default=20, help="scipy loop subset (0: skip)")
     p.add_argument("--seat", action="store_true", help="also the seat three-level sweep")
     p.add_argument("--seat-freqs", type=int, default=0, help="frequencies per level (0: the 57 of 2-16 Hz)")
-    p.add_argument("--seat-spots", type=int, default=10, help="spot checks per level (0: none)")
+    p.add_argument(
+        "--seat-spots", type=int, default=57, help="spot checks per level (57: every frequency; 0: none)"
+    )
     p.add_argument("--seat-samples", type=int, default=64, help="HB samples N for the seat (H = 8)")
     p.add_argument("--no-block", action="store_true")
     p.add_argument("--no-memory", action="store_true", help="skip the memory analysis (3 more compiles)")

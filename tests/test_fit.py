@@ -165,19 +165,10 @@ def test_foam_block_recovers_damping_and_stiffness_scale():
     assert len(res.optimum.loss_starts) == 2 and res.n_failed == 0
 
 
-@pytest.mark.slow  # 120-135 s on 2 cores: outside the 10-minute default suite (pytest -m slow)
-def test_seat_recovers_element_damping():
-    """Seat (elastic foam + dampers), synthetic H-point FRF (hip_x and hip_z, harmonic 1, four
-    frequencies) at 0.005 g made by jaxseat.simulate at c = 40 N s/m per element, 1 % noise;
-    the fit starts at 25 N s/m."""
-    steady = {
-        "transient_cycles": 5.0,
-        "transient_seconds": 1.0,
-        "transient_time_constants": 8.0,  # τ = 1.9 s: the slowest damped mode of the elastic seat
-        "tol": 1e-4,
-        "max_windows": 16,
-        "window_cycles": 2,
-    }
+def _seat_damping_recovery(seat: dict, **sections):
+    """Synthetic H-point FRF of the seat (hip_x and hip_z, harmonic 1, four frequencies, 0.005 g)
+    made by jaxseat.simulate at c = 40 N s/m per element, 1 % noise, and the fit of the element
+    damping to it from 25 N s/m. Returns (noise-free table, noisy table, FitResult)."""
     freqs = [3.0, 4.5, 5.75, 7.0]
     rows = {
         "freq_hz": np.tile(freqs, 2),
@@ -190,23 +181,62 @@ def test_seat_recovers_element_damping():
     def config(c):
         return {
             "model": "seat_occupant",
-            "seat": {"damping": 40.0, "viscoelastic": False},
+            "seat": {"damping": 40.0, **seat},
             "excitation": {"accel_g": 0.005},
-            "sweep": {"harmonics": 1, "direction": "independent"},
-            "steady_state": steady,
             "run": {"progress": False},
             "fit": {
                 "parameters": {"seat.damping": {"init": c, "lower": 1.0, "upper": 400.0}},
                 "adam_steps": 0,
             },
+            **sections,
         }
 
-    table = jaxseat.simulate(config(40.0), rows)
-    assert table.pop("failed") == 0 and len(table["freq_hz"]) == 8
-    table = _noisy(table, 0.01, seed=2)
-    res = jaxseat.fit(config(25.0), data=table, progress=False)
+    exact = jaxseat.simulate(config(40.0), rows)
+    assert exact.pop("failed") == 0 and len(exact["freq_hz"]) == 8
+    table = _noisy(exact, 0.01, seed=2)
+    return exact, table, jaxseat.fit(config(25.0), data=table, progress=False)
+
+
+@pytest.mark.slow  # 120-135 s on 2 cores: outside the 10-minute default suite (pytest -m slow)
+def test_seat_recovers_element_damping():
+    """Seat (elastic foam + dampers) by the transient method: the recovery of
+    ``_seat_damping_recovery`` within 5 %."""
+    steady = {
+        "transient_cycles": 5.0,
+        "transient_seconds": 1.0,
+        "transient_time_constants": 8.0,  # τ = 1.9 s: the slowest damped mode of the elastic seat
+        "tol": 1e-4,
+        "max_windows": 16,
+        "window_cycles": 2,
+    }
+    sweep = {"harmonics": 1, "direction": "independent"}
+    _, _, res = _seat_damping_recovery({"viscoelastic": False}, sweep=sweep, steady_state=steady)
     assert res.params["seat.damping"] == pytest.approx(40.0, rel=0.05)
     assert res.stderr["seat.damping"] < 0.05 * 40.0
+
+
+@pytest.mark.slow  # 68 s alone, 102 s in the default suite (+72 s to it): two seat HB programs to compile
+def test_seat_recovers_element_damping_by_harmonic_balance():
+    """The recovery on the viscoelastic seat by harmonic balance (no creep transient; the fit's
+    derivatives by the implicit function theorem on the balance residual). The fit needs neither
+    Floquet multipliers nor the verification period (each one more diffrax period to compile)."""
+    sweep = {"harmonics": 1, "direction": "independent", "method": "harmonic_balance"}
+    hb = {"floquet": "none", "verify": False}
+    exact, table, res = _seat_damping_recovery({}, sweep=sweep, harmonic_balance=hb)
+    c, se = res.params["seat.damping"], res.stderr["seat.damping"]
+    assert c == pytest.approx(40.0, rel=0.05)
+    assert abs(c - 40.0) < 4 * se and se < 0.05 * 40.0
+    assert res.n_failed == 0 and res.loss_history[-1] < 0.2 * res.loss_history[0]
+    # One parameter from eight rows: the fitted curve is closer to the noise-free values than the
+    # data are (expected rms ratio about sqrt(1/8) = 0.35).
+    keys = zip(exact["freq_hz"], exact["output"], strict=True)
+    truth = dict(zip(keys, exact["amplitude"], strict=True))
+
+    def rms(tab, amp):
+        ref = np.asarray([truth[k] for k in zip(tab["freq_hz"], tab["output"], strict=True)])
+        return float(np.sqrt(np.mean(np.log(amp / ref) ** 2)))
+
+    assert rms(res.data, res.fitted["amplitude"]) < 0.6 * rms(table, table["amplitude"])
 
 
 # --- CLI, files and identifiability ---------------------------------------------------------------------

@@ -28,6 +28,9 @@ from jaxseat.engine import (
 
 G = 9.81
 TIGHT = dict(harmonics=3, rtol=1e-11, atol=1e-13)
+# The default seat's static equilibrium (m, m, rad, rad, rad) as ``seat_equilibrium`` returns it:
+# a start for the statics' Newton solve in ``prepare``.
+Q_SEAT = (0.1153, 0.1210, np.radians(110.41), np.radians(7.80), np.radians(-31.90))
 
 
 def _block_batch(visco, hb, st):
@@ -323,6 +326,75 @@ def test_seat_state_structure_adds_up_with_head_and_back_pivot():
         q, s = mdl.state_structure()
         assert q == nq and 2 * q + s == mdl.n_state()
         assert s == mdl.seat.n_elements * mdl.foam.n_prony
+
+
+def _lifted_seat_state():
+    """The default seat at its equilibrium with the hip raised 4 mm (plus 1e-3 noise): some
+    elements in contact, some lifted off. Returns (model, aux, y)."""
+    mdl = jaxseat.SeatOccupant(q_guess=jnp.asarray(Q_SEAT))
+    aux = mdl.prepare()
+    rng = np.random.default_rng(3)
+    y = mdl.initial_state(aux) + 1e-3 * jnp.asarray(rng.normal(size=mdl.n_state()))
+    y = y.at[1].add(0.004)
+    eps = np.asarray(mdl.strains(y, aux))
+    assert (eps > 0).any() and (eps <= 0).any(), eps
+    return mdl, aux, y
+
+
+@pytest.mark.slow  # 14 s: it took the default suite to 301 s, past its 5 minutes
+def test_seat_prony_columns_match_central_differences():
+    """SeatOccupant.internal_state_jacobian against central differences of the vector field in
+    each Prony state (h = 1 Pa; the field is affine in them away from the no-tension clamp, so the
+    difference quotient is exact but for roundoff): within 1e-9 of the columns' largest entry,
+    with elements in and out of contact. The comparison with jax.jacfwd of the whole field is the
+    test below (its compile takes 15-35 s)."""
+    mdl, aux, y = _lifted_seat_state()
+    drive = jaxseat.Harmonic(jnp.asarray(5.0), jnp.asarray(0.1 * G))
+    nq, ns = mdl.state_structure()
+    eye = jnp.eye(mdl.n_state())[2 * nq :]
+
+    @jax.jit
+    def parts(y):
+        def vf(v):
+            return mdl.vector_field(0.013, v, drive, aux)
+
+        fd = jax.vmap(lambda e: (vf(y + e) - vf(y - e)) / 2.0)(eye).T
+        return mdl.internal_state_jacobian(0.013, y, drive, aux), fd
+
+    cols, fd = parts(y)
+    assert cols.shape == (mdl.n_state(), ns)
+    scale = float(jnp.max(jnp.abs(cols)))
+    assert scale > 0 and float(jnp.max(jnp.abs(cols - fd))) < 1e-9 * scale
+    assert float(jnp.max(jnp.abs(cols[:nq]))) == 0.0  # dq/dt = q̇ does not depend on s
+
+
+@pytest.mark.slow  # ~15 s each (35 s on a loaded core): jax.jacfwd of the whole seat field
+@pytest.mark.parametrize("form", ["physical", "balance"])
+def test_seat_prony_columns_equal_forward_mode_with_lift_off(form):
+    """field_jacobian of the seat (2·n_q forward-mode tangents, the Prony states' columns from
+    SeatOccupant.internal_state_jacobian, by forward mode through the foam forces only) equals
+    jax.jacfwd of the whole vector field, with some elements in contact and some lifted off: the
+    Prony columns within 1e-13 of the Jacobian's largest entry, the rest within 1e-10 (entries up
+    to 1e9, two compiled programs; measured 7e-12). In the physical variables and in the
+    balance's (which take the physical model's columns)."""
+    from jaxseat.engine import balance_problem, field_jacobian
+
+    drive = jaxseat.Harmonic(jnp.asarray(5.0), jnp.asarray(0.1 * G))
+    mdl, aux, y = _lifted_seat_state()
+    nq, _ = mdl.state_structure()
+    m, a = (mdl, aux) if form == "physical" else balance_problem(mdl, aux)
+    x = y if form == "physical" else m.from_state(y, a)
+
+    @jax.jit
+    def parts(x):
+        full = jax.jacfwd(lambda v: m.vector_field(0.013, v, drive, a))(x)
+        return full, field_jacobian(m, 0.013, x, drive, a), m.vector_field(0.013, x, drive, a)
+
+    full, (f, jac), f_ref = parts(x)
+    scale = float(jnp.max(jnp.abs(full)))
+    assert float(jnp.max(jnp.abs(jac[:, 2 * nq :] - full[:, 2 * nq :]))) < 1e-13 * scale
+    assert float(jnp.max(jnp.abs(jac - full))) < 1e-10 * scale
+    np.testing.assert_allclose(f, f_ref, rtol=1e-12, atol=1e-12 * scale)
 
 
 @pytest.mark.slow

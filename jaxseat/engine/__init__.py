@@ -22,6 +22,7 @@ from ._hb_sweep import hb_steady_state as hb_steady_state
 from ._model import G as G
 from ._model import Harmonic as Harmonic
 from ._model import SteadyStateModel as SteadyStateModel
+from ._model import field_jacobian as field_jacobian
 from ._progress import NullProgress as NullProgress
 from ._progress import Progress as Progress
 from ._progress import TqdmProgress as TqdmProgress

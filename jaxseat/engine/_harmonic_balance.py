@@ -41,7 +41,7 @@ from jaxtyping import Array, ArrayLike, Bool, Complex, Float, Int
 
 from ._hb_form import balance_problem, physical_state
 from ._hb_linalg import Basis, basis, coupling, dense_jacobian, factor, hill_multipliers, solve
-from ._model import Harmonic, SteadyStateModel, field
+from ._model import Harmonic, SteadyStateModel, field, field_jacobian
 from ._model import outputs as model_outputs
 from ._shooting import monodromy
 from ._steady_state import (
@@ -209,15 +209,10 @@ def residual(model: SteadyStateModel, drive: Harmonic, aux, y_coeffs, b: Basis):
 
 def residual_coupling(model: SteadyStateModel, drive: Harmonic, aux, y_coeffs, b: Basis):
     """(R, C): the residual and the coupling C[k, l] = Σ_j P[k, j] E[j, l] ∂f/∂y(τ_j) of its
-    Jacobian J = D ⊗ I − C/ω (one ``jax.jacfwd`` per sample, vmapped)."""
+    Jacobian J = D ⊗ I − C/ω (one forward-mode Jacobian per sample, vmapped: ``field_jacobian``)."""
     omega = drive.omega
     ys = b.E @ y_coeffs
-
-    def f(t, y):
-        v = field(model, t, y, drive, aux)
-        return v, v
-
-    jac_s, fs = jax.vmap(jax.jacfwd(f, argnums=1, has_aux=True))(b.tau / omega, ys)  # (N,n,n), (N,n)
+    fs, jac_s = jax.vmap(lambda t, y: field_jacobian(model, t, y, drive, aux))(b.tau / omega, ys)
     return b.D @ y_coeffs - b.P @ fs / omega, coupling(jac_s, b)
 
 

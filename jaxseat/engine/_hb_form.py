@@ -79,6 +79,12 @@ class BalanceForm(SteadyStateModel):
     def relaxation_time(self, aux=None) -> Float[Array, ""]:
         return self.model.relaxation_time(None if aux is None else aux[0])
 
+    def internal_state_jacobian(self, t, z, drive: Harmonic, aux):
+        # d depends on the coordinates only and dq/dt = q̇ does not depend on s, so
+        # ∂ż/∂z_s = (I − ∂d/∂y)·∂f/∂s = ∂f/∂s at y = z + d(z).
+        hook = getattr(self.model, "internal_state_jacobian", None)
+        return None if hook is None else hook(t, self.to_state(z, aux), drive, aux[0])
+
     def state_structure(self) -> tuple[int, int]:
         # The offset is zero in the coordinates' rows, so dq/dt = q̇ + d_q̇(q) still lets the
         # elimination solve for the velocities, and ∂ż_s/∂z_s = ∂ṡ/∂s stays diagonal.

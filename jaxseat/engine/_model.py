@@ -154,6 +154,14 @@ class SteadyStateModel(eqx.Module):
         it to solve its Newton systems by block elimination down to the coordinates' size."""
         return (0, 0)
 
+    def internal_state_jacobian(self, t, y, drive, aux) -> Float[Array, "n n_s"] | None:
+        """∂f/∂s: the columns of the vector field's Jacobian for the n_s internal states of
+        :meth:`state_structure` (the last n_s entries of y), or None (the default: the engine
+        takes them by forward mode with the rest). A model whose field is cheap to differentiate
+        in those states alone (the seat: they enter through the foam forces only) overrides it,
+        so that :func:`field_jacobian` carries tangents for the 2·n_q others only."""
+        return None
+
 
 @eqx.filter_jit
 def _field(model: SteadyStateModel, t, y, drive, aux):
@@ -179,3 +187,22 @@ def field(model: SteadyStateModel, t, y, drive, aux) -> Float[Array, " n"]:
 def outputs(model: SteadyStateModel, t, y, drive, aux) -> Float[Array, " n_out"]:
     """``model.outputs(t, y, drive, aux)`` through one jit wrapper, as :func:`field`."""
     return _outputs(model, jnp.asarray(t, y.dtype), y, drive, aux)
+
+
+def field_jacobian(
+    model: SteadyStateModel, t, y, drive, aux
+) -> tuple[Float[Array, " n"], Float[Array, "n n"]]:
+    """(f, ∂f/∂y) of ``model``'s vector field at one state, in forward mode (n tangents), or, where
+    the model gives :meth:`~SteadyStateModel.internal_state_jacobian`, 2·n_q tangents for the
+    coordinates and rates and the model's columns for the internal states."""
+    nq, ns = model.state_structure() if hasattr(model, "state_structure") else (0, 0)
+    hook = getattr(model, "internal_state_jacobian", None)
+    cols = hook(t, y, drive, aux) if ns and hook is not None else None
+    if cols is None:
+        jac, f = jax.jacfwd(lambda x: (field(model, t, x, drive, aux),) * 2, has_aux=True)(y)
+        return f, jac
+    head, tail = y[: 2 * nq], y[2 * nq :]
+    jac, f = jax.jacfwd(
+        lambda x: (field(model, t, jnp.concatenate([x, tail]), drive, aux),) * 2, has_aux=True
+    )(head)
+    return f, jnp.concatenate([jac, cols.astype(jac.dtype)], axis=1)

@@ -423,10 +423,11 @@ def fit(
     finally:
         bar.close()
 
-    both = jnp.asarray(np.stack([opt.theta, [b.init for b in params]]))
-    x, status = predict(problem, both)
-    x_fit, x_init = np.asarray(x[0]), np.asarray(x[1])
-    n_failed = int(np.sum(np.asarray(status[0]) != 0))
+    # One parameter vector per call: the program `simulate` compiled for the same problem
+    # structure (a recovery study's synthetic data) is reused, not compiled again for a batch of 2.
+    x_fit, status = (np.asarray(a[0]) for a in predict(problem, jnp.asarray(opt.theta)[None]))
+    x_init = np.asarray(predict(problem, jnp.asarray([[b.init for b in params]]))[0][0])
+    n_failed = int(np.sum(status != 0))
     names = [a.name for a in addrs]
     wall = time.perf_counter() - t0
     return FitResult(

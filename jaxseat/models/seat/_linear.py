@@ -1,6 +1,7 @@
 """Statics and linearization of the seat-occupant model: the equilibrium equations and their Newton
 solve, the constraint tangent space, the reduced mass/stiffness/damping matrices, the undamped
-modes and the slowest free decay time. Works for any number of coordinates (head, pivoting back).
+modes, the slowest free decay time and the vector field's Jacobian columns of the Prony states.
+Works for any number of coordinates (head, pivoting back).
 """
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
-from ...foam._law import total_stress
+from ...foam._law import prony_rate, total_stress
 
 
 def reduced_eigen(m_r, k_r):
@@ -161,3 +162,19 @@ class SeatLinearization(eqx.Module):
         _, growth = jax.lax.fori_loop(0, 100, power_step, (v0, jnp.ones(())))
         creep = jnp.where(self.viscoelastic > 0, growth, 0.0)
         return jnp.maximum(mech, creep)
+
+    def internal_state_jacobian(self, t, y, drive, aux: Equilibrium) -> Float[Array, "n n_s"]:
+        """∂f/∂s of :meth:`vector_field` (the Prony states' columns), by forward mode through the
+        foam forces, the friction and the bordered solve only: the kinematics (mass matrix, strain
+        Jacobians) do not depend on s and are evaluated once, without tangents."""
+        q, qd, s = self.unpack(y, aux)
+        zdd, xdd = self.base_accelerations(drive, t)
+        kin = self.kinematics(q, qd)
+
+        def rates(s_flat):
+            s_el = s_flat.reshape(s.shape)
+            qdd = self.accelerations(q, qd, s_el, zdd, kin, xdd)[0]
+            s_dot = self.viscoelastic * prony_rate(self.foam, kin["eps"], kin["eps_dot"], s_el)
+            return jnp.concatenate([jnp.zeros_like(qd), qdd, s_dot.reshape(-1)])
+
+        return jax.jacfwd(rates)(s.reshape(-1))
