@@ -42,8 +42,8 @@ tol = 1e-6
 """
 
 
-def _cli(*args, cwd=None) -> subprocess.CompletedProcess:
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+def _cli(*args, cwd=None, env=None) -> subprocess.CompletedProcess:
+    env = {**(os.environ if env is None else env), "PYTHONPATH": str(ROOT)}
     return subprocess.run(
         [sys.executable, "-m", "jaxseat", *args],
         capture_output=True,
@@ -371,3 +371,41 @@ def test_summary_lists_response_ratios_with_their_peaks():
     (row,) = s["peaks"]["sth_vertical"]["levels"]
     assert sorted(p["freq_hz"] for p in row["peaks"]) == [3.0, 5.0]
     assert "sth_vertical peaks [Hz: 1]" in format_summary(s)
+
+
+@pytest.mark.slow
+def test_run_keeps_its_sweep_program_in_the_compile_cache(tmp_path):
+    """The CLI's compile cache (``--cache-dir``) gets the sweep program: with equinox's runtime
+    checks as NaN it holds no Python callback, which JAX would refuse to cache. ``off``: no cache."""
+    cfg = tmp_path / "frf.toml"
+    cfg.write_text(FRF_CONFIG)
+    env = {k: v for k, v in os.environ.items() if k not in ("EQX_ON_ERROR", "JAXSEAT_CACHE_DIR")}
+    cache = tmp_path / "xla"
+    r = _cli("--cache-dir", str(cache), "run", str(cfg), "--quiet", env=env)
+    assert r.returncode == 0, r.stderr
+    names = [p.name for p in cache.iterdir()]
+    assert any(n.startswith("jit__sweep_grid") for n in names), names
+    r = _cli("--cache-dir", "off", "run", str(cfg), "--quiet", "--out", str(tmp_path / "b.nc"), env=env)
+    assert r.returncode == 0, r.stderr
+    with xr.open_dataset(tmp_path / "frf.nc") as a, xr.open_dataset(tmp_path / "b.nc") as b:
+        np.testing.assert_array_equal(a["amplitude"].values, b["amplitude"].values)
+
+
+def test_reproduce_refuses_fewer_than_one_job(tmp_path):
+    from jaxseat.reproduce import reproduce
+
+    with pytest.raises(ValueError, match="jobs must be >= 1"):
+        reproduce(tmp_path, progress=False, jobs=0)
+    r = _cli("reproduce", "--out", str(tmp_path), "--jobs", "0")
+    assert r.returncode == 2 and "--jobs: must be >= 1" in r.stderr
+
+
+def test_cache_dir_off_and_unwritable(tmp_path):
+    """``off`` keeps no cache; a directory that cannot be made is an error naming it and the fix."""
+    from jaxseat.cli import enable_compile_cache
+
+    assert enable_compile_cache("off") is None
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    with pytest.raises(OSError, match="JAXSEAT_CACHE_DIR"):
+        enable_compile_cache(str(blocker / "xla"))

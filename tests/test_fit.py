@@ -82,7 +82,9 @@ def test_latin_hypercube_fills_each_stratum_once():
 # --- gradients through the diffrax solves ------------------------------------------------------------
 @pytest.mark.parametrize(
     "method",
-    ["transient", pytest.param("shooting", marks=pytest.mark.slow)],  # shooting: ~30 s CPU
+    # ~17 s (transient) and ~30 s CPU (shooting), for the default suite's 5 minutes: derivatives
+    # through the transient solve stay in it by tests/test_gradients.py::test_integrate_grad_jacfwd_fd
+    [pytest.param("transient", marks=pytest.mark.slow), pytest.param("shooting", marks=pytest.mark.slow)],
 )
 def test_jacobian_matches_central_differences(method):
     """Forward-mode J of the residuals (viscoelastic block, three parameters) against central

@@ -125,6 +125,8 @@ def test_known_zero_fore_aft_input_leaves_every_output_unchanged(paper_seat):
     assert model.output_names[:12] == SeatOccupant.output_names[:12] and model.output_names[-1] == "force_x"
 
 
+@pytest.mark.slow  # ~17 s, for the default suite's 5 minutes; the fore-aft path stays in it through
+# test_force_x_is_the_sum_of_the_physical_horizontal_forces and the frequency-response layout
 def test_linear_apparent_mass_tends_to_the_supported_mass(paper_seat):
     model, aux = paper_seat
     mass = float(jnp.sum(model.occupant.mass))  # torso + femur + shin: 59.93 kg

@@ -5,8 +5,20 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
+
+
+def _default_jobs() -> int:
+    return max(1, min(4, os.cpu_count() or 1))
+
+
+def _positive_int(text: str) -> int:
+    n = int(text)
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {n}")
+    return n
 
 
 def _enable_precision(precision: str):
@@ -72,7 +84,7 @@ def _cmd_keys(args) -> int:
 def _cmd_reproduce(args) -> int:
     from ..reproduce import reproduce
 
-    reproduce(Path(args.out), progress=not args.quiet, with_fits=args.with_fits)
+    reproduce(Path(args.out), progress=not args.quiet, with_fits=args.with_fits, jobs=args.jobs)
     return 0
 
 
@@ -105,6 +117,11 @@ def main(argv: list[str] | None = None) -> int:
         choices=("float64", "float32"),
         default="float64",
         help="floating-point precision (default float64; float32 error bounds are in the README)",
+    )
+    parser.add_argument(
+        "--cache-dir",
+        help="where compiled programs are kept between runs (default $JAXSEAT_CACHE_DIR or "
+        "~/.cache/jaxseat/xla; off: no cache)",
     )
     sub = parser.add_subparsers(dest="command", required=True)
     p_run = sub.add_parser("run", help="run a TOML configuration and write a NetCDF result")
@@ -140,6 +157,12 @@ def main(argv: list[str] | None = None) -> int:
         help="also run the experiments: foam-block damping fit, seat calibration, posture and occupant "
         "study, seat design by gradient",
     )
+    p_rep.add_argument(
+        "--jobs",
+        type=_positive_int,
+        default=_default_jobs(),
+        help="worker processes for the independent parts (default: the CPU count, at most 4; 1: one process)",
+    )
     p_rep.set_defaults(func=_cmd_reproduce)
     p_fit = sub.add_parser("fit", help="fit model parameters to frequency-response data ([fit] table)")
     p_fit.add_argument("config", help="TOML config with a [fit] table")
@@ -159,6 +182,13 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     _enable_precision(args.precision)
     from ..io import ConfigError
+    from ._cache import enable_compile_cache
+
+    try:
+        enable_compile_cache(args.cache_dir)
+    except OSError as e:
+        print(e, file=sys.stderr)
+        return 2
 
     try:
         return args.func(args)

@@ -213,17 +213,37 @@ def _fig11_freqs(fig10: dict) -> list[float]:
     return fs
 
 
-def _spot_check(fr: xr.Dataset, outdir: Path) -> dict:
-    """Run the transient spot check (:func:`spot_check_config`), write it, measure it."""
-    spot = run(spot_check_config(), progress=False)
-    write_dataset(spot, outdir / "seat_spot_check", "transient spot check of the harmonic-balance sweep")
-    return measure_spot_check(fr, spot)
-
-
 # --- driver ------------------------------------------------------------------------------------
 def reproduce_seat(outdir: Path, progress: bool = True) -> dict:
-    """Write Figs. 10–12, the equilibrium posture and the modes table (PNG/MD + NetCDF + TOML)
-    into ``outdir``; return the measured numbers (see the module docstring)."""
+    """Write Figs. 10–12, the equilibrium posture, the modes table and the transient spot check
+    (PNG/MD + NetCDF + TOML) into ``outdir``; return the measured numbers (see the module
+    docstring)."""
+    summary, fr = seat_figures(outdir, progress)
+    t0 = time.perf_counter()
+    summary["spot_check"] = measure_spot_check(fr, seat_spot_check(outdir))
+    summary["wall_time_s"]["spot_check"] = rounded(time.perf_counter() - t0)
+    log_spot_check(summary["spot_check"], logger(progress), t0)
+    return summary
+
+
+def seat_spot_check(outdir: Path) -> xr.Dataset:
+    """Run the transient spot check (:func:`spot_check_config`) and write it to
+    ``outdir/seat_spot_check.nc``; it needs nothing of the sweep, so it may run beside it."""
+    spot = run(spot_check_config(), progress=False)
+    note = "transient spot check of the harmonic-balance sweep"
+    write_dataset(spot, Path(outdir) / "seat_spot_check", note)
+    return spot
+
+
+def log_spot_check(sc: dict, log, t0: float) -> None:
+    """The progress line of the spot check (``sc``: :func:`measure_spot_check`'s numbers)."""
+    msg = f"{sc['compared']} of {sc['points']} compared, hip_z {sc['hip_z_max_rel_diff']}"
+    log(f"seat_spot_check.nc  {msg}", t0)
+
+
+def seat_figures(outdir: Path, progress: bool = True) -> tuple[dict, xr.Dataset]:
+    """Everything of :func:`reproduce_seat` but the spot check: the summary (without
+    ``"spot_check"``) and the sweep's variables that :func:`measure_spot_check` compares."""
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
@@ -256,14 +276,6 @@ def reproduce_seat(outdir: Path, progress: bool = True) -> dict:
         t0,
     )
     t0 = time.perf_counter()
-    summary["spot_check"] = _spot_check(fr, outdir)
-    walls["spot_check"] = rounded(time.perf_counter() - t0)
-    sc = summary["spot_check"]
-    log(
-        f"seat_spot_check.nc  {sc['compared']} of {sc['points']} compared, hip_z {sc['hip_z_max_rel_diff']}",
-        t0,
-    )
-    t0 = time.perf_counter()
     resp = measure_seat_response(fr, modes_hz)
     summary.update(resp)
     g0 = SEAT_LEVELS[0]
@@ -292,7 +304,14 @@ def reproduce_seat(outdir: Path, progress: bool = True) -> dict:
     )
     walls["total"] = rounded(time.perf_counter() - t_start)
     summary["wall_time_s"] = walls
-    return summary
+    return summary, fr[[*SPOT_OUTPUTS, "status", "converged"]]
 
 
-__all__ = ["reproduce_seat", "seat_response_config", "spot_check_config", "measure_seat_response"]
+__all__ = [
+    "measure_seat_response",
+    "reproduce_seat",
+    "seat_figures",
+    "seat_response_config",
+    "seat_spot_check",
+    "spot_check_config",
+]

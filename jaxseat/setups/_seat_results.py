@@ -14,6 +14,7 @@ pivoting seat back appears without code here.
 
 from __future__ import annotations
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -92,7 +93,12 @@ def segment_angles_deg(q: np.ndarray) -> np.ndarray:
 
 
 def _point_jacobian(model: SeatOccupant, q) -> np.ndarray:
-    return np.asarray(jax.jacfwd(model.points)(jnp.asarray(q)))  # (n_point, 2, n_q)
+    return np.asarray(_points_jacfwd(model, jnp.asarray(q)))  # (n_point, 2, n_q)
+
+
+@eqx.filter_jit
+def _points_jacfwd(model: SeatOccupant, q):  # one compile instead of ~20 op by op
+    return jax.jacfwd(model.points)(q)
 
 
 def mode_point_shapes(model: SeatOccupant, q, shapes) -> tuple[np.ndarray, np.ndarray]:

@@ -348,8 +348,16 @@ def instantaneous_foam(foam: FoamParams) -> FoamParams:
 
 def linear_modes(model: SeatOccupant, eq: Equilibrium, variant: str = "elastic"):
     """(frequencies Hz, shapes n_q×(n_q−1)) of the undamped linearization; variant elastic|viscoelastic."""
-    modulus = 0.0 if variant == "elastic" else model.instantaneous_prony_modulus()
-    return model.modes(eq, modulus)
+    if variant not in ("elastic", "viscoelastic"):
+        raise ValueError(f"linear_modes: variant must be 'elastic' or 'viscoelastic', got {variant!r}")
+    return _linear_modes(model, eq, jnp.asarray(1.0 if variant == "viscoelastic" else 0.0))
+
+
+@eqx.filter_jit
+def _linear_modes(model: SeatOccupant, eq: Equilibrium, prony_weight):
+    # one program for both variants: op by op, the autodiff of the mass and stiffness matrices
+    # costs some 360 small compiles (13 s) on a CPU
+    return model.modes(eq, prony_weight * model.instantaneous_prony_modulus())
 
 
 def undamped_variant(model: SeatOccupant, variant: str) -> SeatOccupant:
@@ -363,6 +371,11 @@ def undamped_variant(model: SeatOccupant, variant: str) -> SeatOccupant:
     if variant == "elastic":
         return _frictionless(model, 0.0, seat=seat)
     return _frictionless(model, 1.0, seat=seat, foam=instantaneous_foam(model.foam))
+
+
+@eqx.filter_jit
+def _tangent_basis(model: SeatOccupant, q):  # one compile instead of some 40 op by op
+    return model.tangent_basis(q)
 
 
 @eqx.filter_jit
@@ -408,7 +421,7 @@ def impulse_frequencies(
     local maxima are refined by parabolic interpolation of the log power.
     """
     cons = undamped_variant(model, variant)
-    basis = np.asarray(cons.tangent_basis(eq.q))
+    basis = np.asarray(_tangent_basis(cons, eq.q))
     rng = np.random.default_rng(seed)
     v0 = basis @ rng.standard_normal(basis.shape[1])
     v0 = jnp.asarray(speed * v0 / np.linalg.norm(v0))
