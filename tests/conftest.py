@@ -5,9 +5,11 @@ directory, removed at the end): most of the suite's time is compiling, and many 
 seat's statics, the harmonic-balance solves) are compiled by tests on both workers. Results are
 not cached, only compiled programs, whose key includes the flags (x64) and the computation.
 
-The tests keep equinox's default runtime checks (an exception through a Python callback), so the
-programs that hold one are not cached; the CLI runs them as NaN (``jaxseat.cli._cache``), and its
-own cache is off in the tests (``JAXSEAT_CACHE_DIR=off``)."""
+The CLI tests' subprocesses use the same directory (``JAXSEAT_CACHE_DIR``; none outside xdist).
+The tests themselves keep equinox's default runtime checks (an exception through a Python
+callback), so the programs that hold one are not cached; the CLI runs them as NaN
+(``jaxseat.cli._cache``), so a test that calls ``jaxseat.cli.main`` in its own process passes
+``--cache-dir off``, which leaves equinox as it is."""
 
 import os
 import shutil
@@ -21,9 +23,10 @@ jax.config.update("jax_enable_x64", True)
 _CACHE_ENV = "JAXSEAT_TEST_XLA_CACHE"
 if os.environ.get(_CACHE_ENV) and os.environ.get("PYTEST_XDIST_WORKER"):
     jax.config.update("jax_compilation_cache_dir", os.environ[_CACHE_ENV])
-# The CLI's own cache stays off in the tests (its test turns it on with --cache-dir): turning it on
-# in a worker would also switch equinox's checks to NaN there for every later test.
-os.environ["JAXSEAT_CACHE_DIR"] = "off"
+    # CLI subprocesses share it too (each starts cold, and many compile the same programs)
+    os.environ["JAXSEAT_CACHE_DIR"] = os.environ[_CACHE_ENV]
+else:
+    os.environ["JAXSEAT_CACHE_DIR"] = "off"
 
 
 def pytest_configure(config):

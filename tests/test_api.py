@@ -113,10 +113,10 @@ def test_statics_analyses():
 def test_cli_run_and_config_error(tmp_path, capsys):
     cfg = tmp_path / "c.toml"
     cfg.write_text('model = "foam_block"\n[foam_block]\nmass = 2.5\n[analysis]\nkind = "natural_frequency"\n')
-    assert main(["run", str(cfg), "--out", str(tmp_path / "o.nc"), "--quiet"]) == 0
+    assert main(["--cache-dir", "off", "run", str(cfg), "--out", str(tmp_path / "o.nc"), "--quiet"]) == 0
     assert (tmp_path / "o.nc").exists()
     cfg.write_text('model = "foam_block"\n[foam_block]\nmas = 2.5\n')
-    assert main(["run", str(cfg), "--quiet"]) == 2
+    assert main(["--cache-dir", "off", "run", str(cfg), "--quiet"]) == 2
     assert "foam_block.mas" in capsys.readouterr().err
 
 

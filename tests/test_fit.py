@@ -270,7 +270,7 @@ parameters = { damping = { lower = 0.5, upper = 100.0 }, "foam.alpha1" = { lower
     path = tmp_path / "fit.toml"
     path.write_text(cfg_text)
     out = tmp_path / "fitted.toml"
-    assert main(["fit", str(path), "--out", str(out), "--quiet"]) == 0
+    assert main(["--cache-dir", "off", "fit", str(path), "--out", str(out), "--quiet"]) == 0
     assert (tmp_path / "fitted.png").stat().st_size > 10_000
     report = json.loads((tmp_path / "fitted.json").read_text())
     assert report["params"]["foam_block.damping"] == pytest.approx(9.0, rel=1e-3)

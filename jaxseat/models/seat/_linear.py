@@ -47,11 +47,22 @@ class SeatLinearization(eqx.Module):
         return jnp.concatenate([grad_u - lam * jax.grad(self.constraint)(q) - fric, self.constraint(q)[None]])
 
     def solve_equilibrium(self, q0=None, lam0=None, iterations: int | None = None) -> Equilibrium:
-        """Newton's method on :meth:`static_residual` from q0 (default ``q_guess``).
+        """Newton's method on :meth:`static_residual` from q0 (default ``q_guess``)."""
+        nq = self.n_q
+        q0 = self.q_guess if q0 is None else q0
+        if lam0 is None:  # least-squares multiplier at q0
+            bvec = jax.grad(self.constraint)(q0)
+            lam0 = bvec @ jax.grad(self.potential_energy)(q0) / (bvec @ bvec)
+        x0 = jnp.concatenate([q0, jnp.atleast_1d(lam0)])
+        n = self.newton_iterations if iterations is None else iterations
 
-        One compiled program per model structure, also when called outside ``jit``: op by op,
-        its derivatives cost some 120 small compiles and the loop a compile per call."""
-        return _solve_equilibrium(self, q0, lam0, self.newton_iterations if iterations is None else iterations)
+        def step(_, x):
+            r = self.static_residual(x)
+            return x - jnp.linalg.solve(jax.jacfwd(self.static_residual)(x), r)
+
+        x = jax.lax.fori_loop(0, n, step, x0)
+        r = self.static_residual(x)
+        return Equilibrium(q=x[:nq], lam=x[nq], residual=jnp.linalg.norm(r[:nq]) + 0.0 * r[nq])
 
     def tangent_basis(self, q) -> Float[Array, "n_q n_q-1"]:
         """Orthonormal basis of the constraint tangent space (null space of ∇φ), differentiable.
@@ -167,21 +178,3 @@ class SeatLinearization(eqx.Module):
             return jnp.concatenate([jnp.zeros_like(qd), qdd, s_dot.reshape(-1)])
 
         return jax.jacfwd(rates)(s.reshape(-1))
-
-
-@eqx.filter_jit
-def _solve_equilibrium(model: SeatLinearization, q0, lam0, iterations: int) -> Equilibrium:
-    nq = model.n_q
-    q0 = model.q_guess if q0 is None else q0
-    if lam0 is None:  # least-squares multiplier at q0
-        bvec = jax.grad(model.constraint)(q0)
-        lam0 = bvec @ jax.grad(model.potential_energy)(q0) / (bvec @ bvec)
-    x0 = jnp.concatenate([q0, jnp.atleast_1d(lam0)])
-
-    def step(_, x):
-        r = model.static_residual(x)
-        return x - jnp.linalg.solve(jax.jacfwd(model.static_residual)(x), r)
-
-    x = jax.lax.fori_loop(0, iterations, step, x0)
-    r = model.static_residual(x)
-    return Equilibrium(q=x[:nq], lam=x[nq], residual=jnp.linalg.norm(r[:nq]) + 0.0 * r[nq])
