@@ -19,11 +19,11 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from ._common import logger, rounded
+from ._common import rounded
 from ._fits import reproduce_fits
 from ._foam_block import reproduce_foam_block
 from ._ride import reproduce_ride
-from ._seat import log_spot_check, measure_spot_check, reproduce_seat, seat_figures, seat_spot_check
+from ._seat import add_spot_check, reproduce_seat, seat_figures, seat_spot_check
 
 # JAX settings a worker process takes over from the parent (float64, the compilation cache).
 _INHERITED = (
@@ -97,11 +97,7 @@ def _reproduce_in_workers(outdir: Path, progress: bool, with_fits: bool, jobs: i
         q_seat = seat_summary.get("equilibrium", {}).get("q")
         summary = foam.result()  # the ride's resonance figure reads the foam block's sweeps too
         ride = pool.submit(reproduce_ride, outdir, progress, q_seat, _ride_time_points(with_fits))
-        spot_ds = spot.result()
-        seat_summary["spot_check"] = measure_spot_check(fr, spot_ds)
-        wall = float(spot_ds.attrs.get("wall_time_s", 0.0))  # its own run, in its worker
-        seat_summary["wall_time_s"]["spot_check"] = rounded(wall)
-        log_spot_check(seat_summary["spot_check"], logger(progress), time.perf_counter() - wall)
+        add_spot_check(seat_summary, fr, spot.result(), progress)
         summary["seat"] = seat_summary
         summary["ride"] = ride.result()
         if fits is not None:

@@ -219,10 +219,7 @@ def reproduce_seat(outdir: Path, progress: bool = True) -> dict:
     (PNG/MD + NetCDF + TOML) into ``outdir``; return the measured numbers (see the module
     docstring)."""
     summary, fr = seat_figures(outdir, progress)
-    t0 = time.perf_counter()
-    summary["spot_check"] = measure_spot_check(fr, seat_spot_check(outdir))
-    summary["wall_time_s"]["spot_check"] = rounded(time.perf_counter() - t0)
-    log_spot_check(summary["spot_check"], logger(progress), t0)
+    add_spot_check(summary, fr, seat_spot_check(outdir), progress)
     return summary
 
 
@@ -235,10 +232,15 @@ def seat_spot_check(outdir: Path) -> xr.Dataset:
     return spot
 
 
-def log_spot_check(sc: dict, log, t0: float) -> None:
-    """The progress line of the spot check (``sc``: :func:`measure_spot_check`'s numbers)."""
+def add_spot_check(summary: dict, fr: xr.Dataset, spot: xr.Dataset, progress: bool = True) -> None:
+    """Put the spot check's numbers (:func:`measure_spot_check` of the sweep ``fr`` against
+    ``spot``) and its run's own wall time into the seat ``summary`` of :func:`seat_figures`, and
+    print its progress line."""
+    sc = summary["spot_check"] = measure_spot_check(fr, spot)
+    wall = float(spot.attrs.get("wall_time_s", 0.0))
+    summary["wall_time_s"]["spot_check"] = rounded(wall)
     msg = f"{sc['compared']} of {sc['points']} compared, hip_z {sc['hip_z_max_rel_diff']}"
-    log(f"seat_spot_check.nc  {msg}", t0)
+    logger(progress)(f"seat_spot_check.nc  {msg}", time.perf_counter() - wall)
 
 
 def seat_figures(outdir: Path, progress: bool = True) -> tuple[dict, xr.Dataset]:
@@ -308,6 +310,7 @@ def seat_figures(outdir: Path, progress: bool = True) -> tuple[dict, xr.Dataset]
 
 
 __all__ = [
+    "add_spot_check",
     "measure_seat_response",
     "reproduce_seat",
     "seat_figures",
