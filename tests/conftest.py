@@ -35,6 +35,13 @@ def pytest_configure(config):
         os.environ[_CACHE_ENV] = config._jaxseat_xla_cache = tempfile.mkdtemp(prefix="jaxseat-xla-")
 
 
+def pytest_collection_modifyitems(config, items):
+    """Tests marked ``early`` (the default run's longest) first, in their order: the workers
+    take the first items in turn, so each starts on a long one and the short tests fill in after,
+    where a long test picked up last kept one worker busy while the other idled."""
+    items.sort(key=lambda item: item.get_closest_marker("early") is None)
+
+
 def pytest_unconfigure(config):
     cache = getattr(config, "_jaxseat_xla_cache", None)
     if cache:

@@ -16,7 +16,7 @@ import jaxseat
 from jaxseat import ConfigError, load_config
 from jaxseat.cli._main import main
 from jaxseat.identification._fit import build_problem
-from jaxseat.identification._optimize import residual_kernel
+from jaxseat.identification._optimize import _kernel, residual_kernel
 from jaxseat.identification._transforms import Bounded, latin_hypercube, physical, unconstrained
 from jaxseat.io._frf_data import read_frf_csv, table_from_dataset, write_frf_csv
 
@@ -196,10 +196,14 @@ def _seat_damping_recovery(seat: dict, **sections):
     exact = jaxseat.simulate(config(40.0), rows)
     assert exact.pop("failed") == 0 and len(exact["freq_hz"]) == 8
     table = _noisy(exact, 0.01, seed=2)
-    return exact, table, jaxseat.fit(config(25.0), data=table, progress=False)
+    programs = _kernel._cached._cache_size()
+    res = jaxseat.fit(config(25.0), data=table, progress=False)
+    # The fit (other start, other data values) runs the program simulate compiled: no new one.
+    assert _kernel._cached._cache_size() == programs
+    return exact, table, res
 
 
-@pytest.mark.slow  # 120-135 s on 2 cores: outside the 10-minute default suite (pytest -m slow)
+@pytest.mark.slow  # 120-135 s on 2 cores: outside the 5-minute default suite (pytest -m slow)
 def test_seat_recovers_element_damping():
     """Seat (elastic foam + dampers) by the transient method: the recovery of
     ``_seat_damping_recovery`` within 5 %."""
@@ -217,7 +221,8 @@ def test_seat_recovers_element_damping():
     assert res.stderr["seat.damping"] < 0.05 * 40.0
 
 
-@pytest.mark.slow  # 68 s alone, 102 s in the default suite (+72 s to it): two seat HB programs to compile
+# ~64 s alone: the seat's equilibrium and one compiled program (simulate and fit share the kernel)
+@pytest.mark.early
 def test_seat_recovers_element_damping_by_harmonic_balance():
     """The recovery on the viscoelastic seat by harmonic balance (no creep transient; the fit's
     derivatives by the implicit function theorem on the balance residual). The fit needs neither

@@ -79,6 +79,7 @@ def float32_result():
     return _run(SCRIPT, json.dumps(cfg), x64="0")
 
 
+@pytest.mark.slow  # ~22 s (a subprocess sweep); float32 harmonic balance is in the default suite
 def test_float32_sweep_close_to_float64(float32_result):
     """Harmonic-1 amplitudes in float32 (rtol 1e-5, atol 1e-8) vs float64 (rtol 1e-10).
 

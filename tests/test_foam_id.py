@@ -86,7 +86,11 @@ def test_noise_free_recovery(rate, cycles):
     assert fit.cycles_used == cycles
 
 
-@pytest.mark.parametrize("rate,cycles,seeds", [(RATE_152, 1, range(8)), (0.0043, 3, range(4))])
+@pytest.mark.parametrize(
+    "rate,cycles,seeds",
+    # the 8-seed single cycle (~9 s) with the slow tests, for the default suite's 5 minutes
+    [pytest.param(RATE_152, 1, range(8), marks=pytest.mark.slow), (0.0043, 3, range(4))],
+)
 def test_one_percent_noise_recovery(rate, cycles, seeds):
     """1 % noise: the curve is reconstructed well; a1, α1 are recovered to about 10 %.
 
@@ -119,6 +123,7 @@ def noisy_record():
     return t, e, s, noisy(s, seed=0)
 
 
+@pytest.mark.slow  # ~14 s; the CLI backend test below runs the joint refinement in the default suite
 def test_joint_refinement_does_not_worsen(noisy_record):
     t, e, clean, s = noisy_record
     fit = two_stage_fit(t, e, s)

@@ -75,7 +75,7 @@ def test_small_amplitude_matches_the_closed_form_linear_response():
     "visco, mass, level_g, freqs, h, n",
     [
         pytest.param(False, 2.5, 0.05, [2.0, 3.3, 5.5], 8, 64, marks=pytest.mark.slow),  # ~15 s
-        (True, 2.5, 0.2, [2.5, 3.2, 4.5], 8, 64),
+        pytest.param(True, 2.5, 0.2, [2.5, 3.2, 4.5], 8, 64, marks=pytest.mark.early),
         # lift-off: 5 % and 40 % of the period; ~20 s (H = 32), with the slow tests for the default
         # suite's time (the viscoelastic case above and the batch tests cover the default path)
         pytest.param(False, 1.0, 0.5, [4.0, 4.5], 32, 256, marks=pytest.mark.slow),
@@ -235,6 +235,7 @@ def test_sweeps_in_every_direction_match_shooting_through_the_hysteresis():
     assert set(h_used[outside & ok]) <= {10, 20}
 
 
+@pytest.mark.early
 def test_continuation_finds_the_folds_of_fig_8c():
     """2.5 kg block, c = 10 N s/m, 0.2 g, 2 → 4.5 Hz by pseudo-arclength continuation on the
     balance (H = 8): folds at 3.09623 and 3.26285 Hz, within 1e-3 Hz of the shooting

@@ -136,6 +136,7 @@ def test_seat_of_the_block_tends_to_one_at_low_frequency(tmp_path):
     assert abs(float(ds.SEAT_linear) - 1.0) < 0.01
 
 
+@pytest.mark.slow  # ~11 s (a CLI subprocess); signal files and signal-driven runs: tests/test_excitation.py
 def test_measured_signal_round_trip_through_the_cli(tmp_path):
     fs0 = 250.0  # the file's rate; the run resamples to 100 Hz
     t = np.arange(int(4 * fs0)) / fs0

@@ -13,6 +13,7 @@ from jaxseat.engine._shooting import shooting
 TIGHT = dict(harmonics=3, rtol=1e-11, atol=1e-13)
 
 
+@pytest.mark.slow  # ~17 s; shooting against harmonic balance and Floquet tests stay in the default suite
 def test_shooting_matches_long_transient_with_creep():
     """Viscoelastic block (creep time ~10 s) at 0.05 g, 5.5 Hz: shooting and a 12-τ transient
     agree on harmonics 1–3 within 1e-6 of the harmonic-1 amplitude (measured 4.9e-9; 7 secant

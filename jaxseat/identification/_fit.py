@@ -30,9 +30,9 @@ from ..io._frf_data import read_frf_data, validate_table
 from ..setups._base import Setup
 from ..setups._registry import get_setup, load_config
 from ._address import Address, resolve
-from ._frf import LOSSES, FrfIndex, FrfProblem, predict
-from ._optimize import OptimizerSettings, Optimum, minimize
-from ._transforms import Bounded
+from ._frf import LOSSES, FrfIndex, FrfProblem
+from ._optimize import OptimizerSettings, Optimum, minimize, residual_kernel, start_points
+from ._transforms import Bounded, unconstrained
 
 
 @dataclass
@@ -152,7 +152,7 @@ def _base_models(setup: Setup, spec: RunSpec, conds: list[dict]):
 
 # Address tables per (model, n_k, n_prony). An Address holds closures and compares by identity;
 # as a static field of FrfProblem, one object per address lets later fits of the same shapes
-# reuse the compiled residual kernel and ``predict`` instead of compiling them again.
+# reuse the compiled residual kernel instead of compiling it again.
 _ADDRESS_TABLES: dict[tuple[str, int, int], dict[str, Address]] = {}
 
 
@@ -375,13 +375,21 @@ def simulate(config: str | Path | dict | RunSpec, data: dict | str | Path | None
     if isinstance(data, dict) and "amplitude" not in data and "freq_hz" in data:
         data = {**data, "amplitude": np.ones(np.shape(np.ravel(np.asarray(data["freq_hz"]))))}
     problem, params, _, table, _, _ = build_problem(spec, _table_of(spec, data, base))
-    x, status = predict(problem, jnp.asarray([[b.init for b in params]]))
-    ok = np.asarray(status[0]) == 0
+    x, status = _curves_at_starts(problem, params, 1, 0)
+    ok = status == 0
     out = {k: v[ok] for k, v in table.items()}
-    out["amplitude"] = np.abs(np.asarray(x[0]))[ok]
-    out["phase"] = np.angle(np.asarray(x[0]))[ok]
+    out["amplitude"] = np.abs(x)[ok]
+    out["phase"] = np.angle(x)[ok]
     out["failed"] = int((~ok).sum())
     return out
+
+
+def _curves_at_starts(problem: FrfProblem, params: tuple[Bounded, ...], starts: int, seed: int):
+    """Coefficients and statuses of the data rows at the parameters' inits, from the fit's kernel
+    for a batch of ``starts`` starts (the fit's own batch shape: the program is shared)."""
+    u = unconstrained(params, jnp.asarray(start_points(params, starts, seed)))
+    _, _, (x, status) = residual_kernel(problem.residuals_and_coefficients, params, has_aux=True)(u)
+    return np.asarray(x[0]), np.asarray(status[0])
 
 
 def fit(
@@ -419,14 +427,15 @@ def fit(
     show = spec.run["progress"] if progress is None else progress
     bar, hook = _progress_bar(settings.adam_steps + settings.lbfgs_steps, show)
     try:
-        opt = minimize(problem.residuals, params, settings, hook)
+        opt = minimize(problem.residuals_and_coefficients, params, settings, hook, has_aux=True)
     finally:
         bar.close()
 
-    # One parameter vector per call: the program `simulate` compiled for the same problem
-    # structure (a recovery study's synthetic data) is reused, not compiled again for a batch of 2.
-    x_fit, status = (np.asarray(a[0]) for a in predict(problem, jnp.asarray(opt.theta)[None]))
-    x_init = np.asarray(predict(problem, jnp.asarray([[b.init for b in params]]))[0][0])
+    # The curves come from the kernel the optimizer ran (no second compiled program): at the best
+    # start's final point, and at the inits (the same batch of starts; `simulate` with one start
+    # runs the same program as a one-start fit of the same problem structure).
+    x_fit, status = opt.aux[opt.best][2]
+    x_init = _curves_at_starts(problem, params, settings.starts, settings.seed)[0]
     n_failed = int(np.sum(status != 0))
     names = [a.name for a in addrs]
     wall = time.perf_counter() - t0

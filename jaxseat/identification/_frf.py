@@ -111,6 +111,11 @@ class FrfProblem(eqx.Module):
 
         A row whose solve failed gets the constant ``penalty`` (no gradient) instead of NaN.
         """
+        return self.residuals_and_coefficients(theta)[0]
+
+    def residuals_and_coefficients(self, theta: Float[Array, " P"]) -> tuple[Array, tuple[Array, Array]]:
+        """(:meth:`residuals`, (:meth:`coefficients`)): the fit's kernel returns the model's
+        coefficients with the residuals, so its curves need no second compiled program."""
         x, status = self.coefficients(theta)
         amp = jnp.abs(x)
         if self.loss == "log":
@@ -123,14 +128,17 @@ class FrfProblem(eqx.Module):
         r = jnp.concatenate([r_amp, r_ph])
         bad = status != STATUS_OK
         failed = jnp.concatenate([bad, bad[self.phase_row]]) | ~jnp.isfinite(r)
-        return jnp.where(failed, jax.lax.stop_gradient(self.penalty), r)
+        return jnp.where(failed, jax.lax.stop_gradient(self.penalty), r), (x, status)
 
 
 @eqx.filter_jit
 def predict(problem: FrfProblem, thetas: Float[Array, "B P"]) -> tuple[Complex[Array, "B N"], Array]:
     """Coefficients and statuses of every data row for a batch of parameter vectors.
 
-    Compiled once per problem structure (shapes and static settings), so problems that differ
-    only in their values, e.g. synthetic data made at the truth and the fit of it, share it.
+    Compiled once per problem structure (shapes and static settings). The primal solves only:
+    ``jaxseat.simulate`` and ``jaxseat.fit`` take the coefficients from the fit's kernel instead
+    (:meth:`FrfProblem.residuals_and_coefficients`), so that the two share one compiled program.
     """
+    if thetas.shape[0] == 1:  # no batching pass over the whole solve for one vector
+        return jax.tree.map(lambda a: a[None], problem.coefficients(thetas[0]))
     return jax.vmap(problem.coefficients)(thetas)

@@ -26,23 +26,43 @@ from ._driver import OptimizerSettings, Optimum, Progress, drive
 from ._transforms import Bounded, latin_hypercube, physical, unconstrained
 
 
-@eqx.filter_jit
-def _kernel(residual_fn: Callable, params: tuple[Bounded, ...], u):
-    def one(v):
-        jac, r = jax.jacfwd(lambda w: (residual_fn(physical(params, w)),) * 2, has_aux=True)(v)
-        return r, jac
+@dataclasses.dataclass(frozen=True)
+class _Map:
+    """What :func:`physical` uses of a :class:`Bounded` (bounds and transform): the kernel's
+    static key, without the name and start value, so fits from other starts share its program."""
 
+    lower: float
+    upper: float
+    transform: str
+
+
+@eqx.filter_jit
+def _kernel(residual_fn: Callable, params: tuple[_Map, ...], u, has_aux: bool):
+    def one(v):
+        def value(w):
+            out = residual_fn(physical(params, w))
+            return (out[0] if has_aux else out), out
+
+        jac, out = jax.jacfwd(value, has_aux=True)(v)
+        return (out[0], jac, out[1]) if has_aux else (out, jac)
+
+    if u.shape[0] == 1:  # one start: no batching pass over the whole solve
+        return jax.tree.map(lambda a: a[None], one(u[0]))
     return jax.vmap(one)(u)
 
 
-def residual_kernel(residual_fn: Callable, params: tuple[Bounded, ...]) -> Callable:
+def residual_kernel(residual_fn: Callable, params: tuple[Bounded, ...], has_aux: bool = False) -> Callable:
     """Compiled u-batch -> (r, J_u): residuals and their forward-mode Jacobian, vmapped over starts.
+
+    With ``has_aux`` the function returns (r, aux) and the kernel (r, J_u, aux): values computed
+    with the residuals (a fit's model curves) come from the same compiled program.
 
     One module-level kernel, keyed on the structure of ``residual_fn``: a method of an equinox
     Module (e.g. ``FrfProblem.residuals``) is a pytree, so a later fit with the same shapes and
-    static settings, but other data values, reuses the compiled program.
+    static settings, but other data values or start values, reuses the compiled program.
     """
-    return lambda u: _kernel(residual_fn, params, u)
+    maps = tuple(_Map(b.lower, b.upper, b.transform) for b in params)
+    return lambda u: _kernel(residual_fn, maps, u, has_aux)
 
 
 def start_points(params: tuple[Bounded, ...], starts: int, seed: int = 0) -> np.ndarray:
@@ -58,6 +78,7 @@ def minimize(
     params: tuple[Bounded, ...],
     settings: OptimizerSettings | None = None,
     progress: Progress | None = None,
+    has_aux: bool = False,
 ) -> Optimum:
     """Minimize L = Σ r(θ)²/N over θ within the parameters' bounds.
 
@@ -71,16 +92,21 @@ def minimize(
         params: the fitted parameters (names, start values, bounds, transforms).
         settings: optimizer settings (default :class:`OptimizerSettings`).
         progress: optional callback(stage, iteration, total, best loss) after every iteration.
+        has_aux: ``residual_fn`` returns (r, aux); each start's ``Optimum.aux`` is then
+            (r, J_u, aux) at its final point, else (r, J_u).
     """
     settings = OptimizerSettings() if settings is None else settings
-    kernel = residual_kernel(residual_fn, params)
+    kernel = residual_kernel(residual_fn, params, has_aux)
 
     def evaluate(u, rows, aux):
-        r, jac = kernel(jnp.asarray(u))
-        r, jac = np.asarray(r), np.asarray(jac)
+        out = kernel(jnp.asarray(u))
+        r, jac = np.asarray(out[0]), np.asarray(out[1])
         loss = np.mean(r**2, axis=1)
         grad = 2.0 * np.einsum("snp,sn->sp", jac, r) / r.shape[1]
-        return loss, grad, list(zip(r, jac, strict=True))
+        if not has_aux:
+            return loss, grad, list(zip(r, jac, strict=True))
+        extra = jax.tree.map(np.asarray, out[2])
+        return loss, grad, [(r[i], jac[i], jax.tree.map(lambda a, i=i: a[i], extra)) for i in range(len(r))]
 
     u0 = np.asarray(unconstrained(params, jnp.asarray(start_points(params, settings.starts, settings.seed))))
     opt = drive(
@@ -103,7 +129,7 @@ def gauss_newton(opt: Optimum, params: tuple[Bounded, ...], identifiability_tol:
     """
     if opt.aux[opt.best] is None:
         raise ValueError("no start of the fit gave finite residuals; check the start values and bounds")
-    res, jac_u = opt.aux[opt.best]
+    res, jac_u = opt.aux[opt.best][:2]
     theta = opt.theta
     dtheta_du = np.asarray(jax.jacfwd(lambda v: physical(params, v))(jnp.asarray(opt.x)))
     jac_t = jac_u @ np.linalg.inv(dtheta_du)

@@ -332,7 +332,7 @@ class SeatOccupant(SeatGeometry, SeatElements, SeatLinearization, FoamContactMod
 
     # --- engine interface ------------------------------------------------------------------------
     def prepare(self) -> Equilibrium:
-        return self.solve_equilibrium()
+        return _prepare(self)
 
     def n_state(self) -> int:
         return 2 * self.n_q + self.seat.n_elements * self.foam.n_prony
@@ -491,3 +491,10 @@ def shin_angle_on_floor(model: SeatOccupant, q: Float[Array, " n_q"]) -> Array:
     lo, hi = jax.lax.fori_loop(0, 60, bisect, (lo0, hi0))
     ok = (phi(lo0) <= 0) & (phi(hi0) > 0)
     return jnp.where(ok, 0.5 * (lo + hi), jnp.nan)
+
+
+@eqx.filter_jit
+def _prepare(model: SeatOccupant) -> Equilibrium:
+    # One compiled Newton solve per model structure: called outside jit (tests, statics, the
+    # ride figures) op by op it compiled its loop again at every call (6 s on 2 cores).
+    return model.solve_equilibrium()
