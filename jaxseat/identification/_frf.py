@@ -139,6 +139,4 @@ def predict(problem: FrfProblem, thetas: Float[Array, "B P"]) -> tuple[Complex[A
     ``jaxseat.simulate`` and ``jaxseat.fit`` take the coefficients from the fit's kernel instead
     (:meth:`FrfProblem.residuals_and_coefficients`), so that the two share one compiled program.
     """
-    if thetas.shape[0] == 1:  # no batching pass over the whole solve for one vector
-        return jax.tree.map(lambda a: a[None], problem.coefficients(thetas[0]))
     return jax.vmap(problem.coefficients)(thetas)

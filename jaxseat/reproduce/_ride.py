@@ -66,7 +66,7 @@ def seat_at_equilibrium(q_seat: dict | None = None):
         + [np.deg2rad(q_seat[f"theta{i}_deg"]) for i in (1, 2, 3)]
     )  # fmt: skip
     base = eqx.tree_at(lambda m: m.q_guess, base, jnp.asarray(q))
-    q = np.asarray(base.solve_equilibrium().q)
+    q = np.asarray(base.prepare().q)
     return eqx.tree_at(lambda m: m.q_guess, base, jnp.asarray(q)), q
 
 

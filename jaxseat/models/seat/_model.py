@@ -332,7 +332,7 @@ class SeatOccupant(SeatGeometry, SeatElements, SeatLinearization, FoamContactMod
 
     # --- engine interface ------------------------------------------------------------------------
     def prepare(self) -> Equilibrium:
-        return _prepare(self)
+        return compiled_equilibrium(self)
 
     def n_state(self) -> int:
         return 2 * self.n_q + self.seat.n_elements * self.foam.n_prony
@@ -494,7 +494,7 @@ def shin_angle_on_floor(model: SeatOccupant, q: Float[Array, " n_q"]) -> Array:
 
 
 @eqx.filter_jit
-def _prepare(model: SeatOccupant) -> Equilibrium:
-    # One compiled Newton solve per model structure: called outside jit (tests, statics, the
-    # ride figures) op by op it compiled its loop again at every call (6 s on 2 cores).
-    return model.solve_equilibrium()
+def compiled_equilibrium(model: SeatOccupant, q0=None, iterations: int | None = None) -> Equilibrium:
+    """:meth:`~SeatOccupant.solve_equilibrium` as one compiled program per model structure and
+    ``iterations``: called outside jit op by op, its loop was compiled again at every call."""
+    return model.solve_equilibrium(q0, iterations=iterations)

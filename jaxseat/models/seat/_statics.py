@@ -27,7 +27,7 @@ from jaxtyping import Array, Float
 
 from ...engine._dense import solve_small
 from ...foam._law import FoamParams, elastic_stress
-from ._model import Equilibrium, SeatOccupant, reduced_eigen
+from ._model import Equilibrium, SeatOccupant, compiled_equilibrium, reduced_eigen
 
 SETTLE_SECONDS = 4.0  # s of damped settling; the slowest settled mode (≈1.7 Hz) is overdamped
 SETTLE_RATE = 15.0  # 1/s, mass-proportional damping added during settling
@@ -171,11 +171,6 @@ def settle(
 
 
 @eqx.filter_jit
-def _newton(model: SeatOccupant, q0):
-    return model.solve_equilibrium(q0, iterations=NEWTON_ITERATIONS)
-
-
-@eqx.filter_jit
 def _report_arrays(model: SeatOccupant, eq: Equilibrium):
     q = eq.q
     eig, _ = reduced_eigen(*model.reduced_matrices(eq)[:2])
@@ -288,7 +283,7 @@ def seat_equilibrium(
             "damped settling failed (the integration diverged or the foot left the floor pan); the seat "
             "geometry may allow no seated posture" + _head_hint(model)
         )
-    eq = _newton(model, q)
+    eq = compiled_equilibrium(model, q, NEWTON_ITERATIONS)
     rep = check_equilibrium(model, eq)
     if raise_on_failure:
         _raise_unless_ok(model, rep)
