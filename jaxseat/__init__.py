@@ -25,6 +25,7 @@ from .engine import SteadyStateModel as SteadyStateModel
 from .engine import SteadyStateSettings as SteadyStateSettings
 from .engine import branch_events as branch_events
 from .engine import continuation as continuation
+from .engine import enable_compile_cache as enable_compile_cache
 from .engine import harmonic_balance as harmonic_balance
 from .engine import harmonic_coefficients as harmonic_coefficients
 from .engine import integrate as integrate

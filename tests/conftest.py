@@ -8,7 +8,7 @@ not cached, only compiled programs, whose key includes the flags (x64) and the c
 The CLI tests' subprocesses use the same directory (``JAXSEAT_CACHE_DIR``; none outside xdist).
 The tests themselves keep equinox's default runtime checks (an exception through a Python
 callback), so the programs that hold one are not cached; the CLI runs them as NaN
-(``jaxseat.cli._cache``), so a test that calls ``jaxseat.cli.main`` in its own process passes
+(``jaxseat.enable_compile_cache``), so a test that calls ``jaxseat.cli.main`` in its own process passes
 ``--cache-dir off``, which leaves equinox as it is."""
 
 import os

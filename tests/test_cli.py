@@ -402,7 +402,7 @@ def test_reproduce_refuses_fewer_than_one_job(tmp_path):
 
 def test_cache_dir_off_and_unwritable(tmp_path):
     """``off`` keeps no cache; a directory that cannot be made is an error naming it and the fix."""
-    from jaxseat.cli import enable_compile_cache
+    from jaxseat import enable_compile_cache
 
     assert enable_compile_cache("off") is None
     blocker = tmp_path / "file"

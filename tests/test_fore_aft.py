@@ -48,7 +48,7 @@ def _physical_horizontal_force(model: SeatOccupant, q, qd, s, lam, forces, kin):
     ts = float(q[model.back_index]) if model.has_back_pivot else float(seat.seat_back_angle)
     a = float(seat.seat_pan_angle)
     n_sup = np.array([[-math.sin(a), math.cos(a)]] * nb + [[math.sin(ts), -math.cos(ts)]] * seat.n_back)
-    eps, eps_dot = np.asarray(kin["eps"]), np.asarray(kin["eps_dot"])
+    eps, eps_dot = np.asarray(kin.eps), np.asarray(kin.eps_dot)
     t = np.asarray(model.thickness())
     normal = np.asarray(forces) + np.where(eps > 0, float(seat.damping) * t * eps_dot, 0.0)
     foam_x = np.sum(normal * n_sup[:, 0] / np.sum(n_body * n_sup, axis=1))

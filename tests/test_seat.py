@@ -88,9 +88,9 @@ def test_fast_kinematics_equal_lagrangian_terms(t1, t2, t3, qd):
     q = jnp.array([0.1, 0.12, t1, t2, t3])
     qd = jnp.asarray(qd)
     kin, mass, h, grad_phi = _kin_terms(model, q, qd)
-    np.testing.assert_allclose(kin["M"], mass, atol=1e-12)
-    np.testing.assert_allclose(kin["h"], h, atol=1e-10)
-    np.testing.assert_allclose(kin["Jphi"][0], grad_phi, atol=1e-12)
+    np.testing.assert_allclose(kin.M, mass, atol=1e-12)
+    np.testing.assert_allclose(kin.h, h, atol=1e-10)
+    np.testing.assert_allclose(kin.Jphi, grad_phi, atol=1e-12)
 
 
 def test_equilibrium_matches_model_md_target(seated):
@@ -203,7 +203,7 @@ def test_energy_conservation_of_conservative_variant(seated):
         q, qd, s = cons.unpack(y, eq)
         _, lam, _, kin = cons.accelerations(q, qd, s, 0.0)
         energy = cons.kinetic_energy(q, qd) + cons.potential_energy(q)
-        return energy, cons.kinetic_energy(q, qd), lam * (kin["Jphi"][0] @ qd), kin["phi"][0]
+        return energy, cons.kinetic_energy(q, qd), lam * (kin.Jphi @ qd), kin.phi
 
     energy, kinetic, power, phi = (np.asarray(x) for x in jax.vmap(terms)(ys))
     scale = kinetic.max()

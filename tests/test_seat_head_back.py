@@ -127,8 +127,8 @@ def test_fast_kinematics_equal_lagrangian_terms_7_coordinates(th, qd):
     model = MODELS["both"]
     q = jnp.asarray([0.1, 0.12, *th])
     kin, h = _kin(model, q, jnp.asarray(qd))
-    np.testing.assert_allclose(kin["M"], _mass_matrix(model, q), atol=1e-12)
-    np.testing.assert_allclose(kin["h"], h, atol=1e-10)
+    np.testing.assert_allclose(kin.M, _mass_matrix(model, q), atol=1e-12)
+    np.testing.assert_allclose(kin.h, h, atol=1e-10)
 
 
 @pytest.mark.slow  # ~11 s on one core; run by .ci/run with the slow tests
@@ -203,7 +203,7 @@ def test_energy_conservation_of_conservative_variant_7_coordinates(both):
         q, qd, s = cons.unpack(y, eq)
         _, lam, _, kin = cons.accelerations(q, qd, s, 0.0)
         energy = cons.kinetic_energy(q, qd) + cons.potential_energy(q)
-        return energy, cons.kinetic_energy(q, qd), kin["phi"][0]
+        return energy, cons.kinetic_energy(q, qd), kin.phi
 
     energy, kinetic, phi = (np.asarray(x) for x in jax.vmap(terms)(ys))
     scale = kinetic.max()

@@ -435,12 +435,12 @@ def test_pieces_match_jaxseat(seat):
             m.mass_matrix(q),
             m.velocity_terms(q, qd),
             m.element_strains(q),
-            kin["Jeps"],
+            kin.Jeps,
             m.constraint(q),
             jax.grad(m.constraint)(q),
-            kin["cphi"][0],
-            kin["M"],
-            kin["h"],
+            kin.cphi,
+            kin.M,
+            kin.h,
         )
 
     for _ in range(5):

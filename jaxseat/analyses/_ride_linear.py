@@ -7,6 +7,10 @@ floor acceleration is ``T(f) = s² C (sI − A)⁻¹ B + r`` with ``s = 2πif`` 
 measured relative to the moving base along the excitation (0 otherwise). With a floor PSD ``G(f)``
 the weighted r.m.s. ratio (SEAT) is ``√(∫|W T|² G df / ∫|W|² G df)``; nothing is integrated in
 time. The apparent mass is the force output per unit base acceleration, ``C (sI − A)⁻¹ B + D``.
+
+The solves are plain-JAX LU (``jaxseat.engine.solve_small``), not ``jnp.linalg.solve``: vmapped over
+frequencies, that is a batched LAPACK call spread over XLA's thread pool, and two of them at once
+(an apparent mass and a SEAT in one program) deadlocked a 2-core CPU.
 """
 
 from __future__ import annotations
@@ -17,6 +21,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Complex, Float
 
 from ..comfort import weighting
+from ..engine import solve_small
 from ..engine._model import SteadyStateModel
 
 AXES = ("z", "x")
@@ -109,7 +114,7 @@ def apparent_mass(
     eye = jnp.eye(a_mat.shape[0], dtype=complex)
 
     def one(sk):
-        return (c_mat @ jnp.linalg.solve(sk * eye - a_mat, b_vec.astype(complex)))[0]
+        return (c_mat @ solve_small(sk * eye - a_mat, b_vec.astype(complex)))[0]
 
     return jax.vmap(one)(2j * jnp.pi * f) + d
 
@@ -140,13 +145,13 @@ def transmissibility(
     if method == "modal":
         lam, vec = jnp.linalg.eig(a_mat)
         left = c_mat.astype(complex) @ vec  # (k, n)
-        right = jnp.linalg.solve(vec, b_vec.astype(complex))  # (n,)
+        right = solve_small(vec, b_vec.astype(complex))  # (n,)
         t = (s**2)[None] * ((left * right[None]) @ (1.0 / (s[None] - lam[:, None])))
     else:
         eye = jnp.eye(a_mat.shape[0], dtype=complex)
 
         def one(sk):
-            return sk**2 * (c_mat @ jnp.linalg.solve(sk * eye - a_mat, b_vec.astype(complex)))
+            return sk**2 * (c_mat @ solve_small(sk * eye - a_mat, b_vec.astype(complex)))
 
         t = jax.vmap(one)(s).T
     return jnp.where(f[None] > 0, t + rel[:, None], rel[:, None] + 0j)

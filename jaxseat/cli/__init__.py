@@ -1,7 +1,5 @@
 """The jaxseat command line."""
 
-from ._cache import default_cache_dir as default_cache_dir
-from ._cache import enable_compile_cache as enable_compile_cache
 from ._fit_foam import fit_foam_command as fit_foam_command
 from ._fit_foam import run_fit_foam as run_fit_foam
 from ._keys import config_reference_markdown as config_reference_markdown

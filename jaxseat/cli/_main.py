@@ -181,8 +181,8 @@ def main(argv: list[str] | None = None) -> int:
     p_ff.set_defaults(func=_cmd_fit_foam)
     args = parser.parse_args(argv)
     _enable_precision(args.precision)
+    from ..engine import enable_compile_cache
     from ..io import ConfigError
-    from ._cache import enable_compile_cache
 
     try:
         enable_compile_cache(args.cache_dir)

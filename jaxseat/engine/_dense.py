@@ -1,33 +1,102 @@
-"""Small dense linear solves in plain JAX ops (no LAPACK call).
+"""Small dense linear solves in plain JAX ops: no LAPACK custom call, and programs that compile
+small (every elimination is a ``fori_loop`` over the rows, not unrolled over the static size).
 
-jaxlib 0.10 runs a batched ``jnp.linalg.solve`` on CPU as LAPACK ``getrf`` spread over XLA's
-intra-op thread pool; when two such batched factorizations run at once (independent operations of
-one compiled program, e.g. a vmapped equation of motion inside an integrator) each waits for tasks
-queued behind the other, and on a 2-core machine the program deadlocks (seen in seat rides: every
-pool thread blocked in ``ParallelBatchMap``, no CPU used). The equations of motion solve a system
-of a handful of unknowns, which Gaussian elimination unrolled over the static size does in a few
-vectorized operations: no custom call, batched by ``vmap``, differentiable in both modes.
+No LAPACK: jaxlib 0.10 runs a batched ``jnp.linalg.solve`` on CPU as LAPACK ``getrf`` spread over
+XLA's intra-op thread pool; when two such batched factorizations run at once (independent
+operations of one compiled program, e.g. a vmapped equation of motion inside an integrator) each
+waits for tasks queued behind the other, and on a 2-core machine the program deadlocks (every pool
+thread blocked in ``ParallelBatchMap``, no CPU used). OpenBLAS threads for n ≥ 33 also made each
+tiny factorization some 300× slower on a loaded 2-core machine.
+
+Looped, not unrolled: a program unrolled over n grows as n² equations, and every program that
+calls the equations of motion (integrators, Jacobians, harmonic balance, statics) compiles it
+again. Under ``vmap`` the loops batch; both differentiation modes go through them.
 """
 
 from __future__ import annotations
 
+import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 
-def solve_small(a: Float[Array, "n n"], b: Float[Array, " n"]) -> Float[Array, " n"]:
-    """x with a x = b, by Gaussian elimination with partial pivoting unrolled over the static size
-    n (meant for n ≲ 16: the program grows as n²); as accurate as LAPACK's ``getrf``/``getrs``."""
+def lu_factor(a: Float[Array, "n n"]):
+    """LU with partial pivoting: (LU packed, row permutation, sign det P), n rank-1 updates in a
+    ``fori_loop``. An elimination unrolled over the static size ran the foam-block 10⁴ grid
+    8–12 % faster but compiled 26 s longer (first call 77 s against 51 s)."""
     n = a.shape[-1]
-    m = jnp.concatenate([a, b[:, None]], axis=1)
     rows = jnp.arange(n)
-    for k in range(n):
-        p = jnp.argmax(jnp.where(rows >= k, jnp.abs(m[:, k]), -1.0))
+
+    def body(k, c):
+        a, perm, sign = c
+        p = jnp.argmax(jnp.where(rows >= k, jnp.abs(a[:, k]), -1.0))
         swap = jnp.where(rows == k, p, jnp.where(rows == p, k, rows))
-        m = m[swap]
-        factor = jnp.where(rows > k, m[:, k] / m[k, k], 0.0)
-        m = m - factor[:, None] * m[k][None, :]
-    x = jnp.zeros(n, m.dtype)
-    for i in reversed(range(n)):
-        x = x.at[i].set((m[i, n] - m[i, i + 1 : n] @ x[i + 1 :]) / m[i, i])
-    return x
+        a, perm = a[swap], perm[swap]
+        sign = jnp.where(p != k, -sign, sign)
+        below = rows > k
+        lk = jnp.where(below, a[:, k] / a[k, k], 0.0)
+        a = a - jnp.outer(lk, jnp.where(below, a[k], 0.0))
+        a = a.at[:, k].set(jnp.where(below, lk, a[:, k]))
+        return a, perm, sign
+
+    return jax.lax.fori_loop(0, n, body, (a, rows, jnp.ones((), a.dtype)))
+
+
+def lu_solve(lu, b: Array) -> Array:
+    """x with A x = b (b of shape (n,) or (n, k)) from :func:`lu_factor`'s result, by forward and
+    back substitution in ``fori_loop``s (XLA's triangular solve on CPU is BLAS trsm, see above)."""
+    mat, perm, _ = lu
+    n = mat.shape[-1]
+    cols = jnp.arange(n)
+    y = b[perm]
+
+    def fwd(i, y):  # unit lower triangle
+        return y.at[i].add(-jnp.where(cols < i, mat[i], 0.0) @ y)
+
+    def bwd(j, x):
+        i = n - 1 - j
+        return x.at[i].set((x[i] - jnp.where(cols > i, mat[i], 0.0) @ x) / mat[i, i])
+
+    return jax.lax.fori_loop(0, n, bwd, jax.lax.fori_loop(0, n, fwd, y))
+
+
+def solve_small(a: Float[Array, "n n"], b: Array) -> Array:
+    """x with a x = b (b of shape (n,) or (n, k)) for a general small a, by LU with partial
+    pivoting (:func:`lu_factor`); as accurate as LAPACK's ``getrf``/``getrs``."""
+    return lu_solve(lu_factor(a), b)
+
+
+def solve_spd(a: Float[Array, "n n"], b: Array) -> Array:
+    """x with a x = b for a symmetric positive definite a (b of shape (n,) or (n, k)), by
+    Gauss–Jordan elimination without pivoting (stable for SPD a) in one ``fori_loop`` of n
+    rank-1 updates of the augmented matrix [a | b]."""
+    n = a.shape[-1]
+    aug = jnp.concatenate([a, b.reshape(n, -1)], axis=1)
+    rows = jnp.arange(n)
+
+    def body(k, m):
+        pivot_row = m[k] / m[k, k]
+        col = m[:, k] - (rows == k).astype(m.dtype)  # row k becomes the scaled pivot row
+        return m - col[:, None] * pivot_row[None, :]
+
+    return jax.lax.fori_loop(0, n, body, aug, unroll=True)[:, n:].reshape(b.shape)
+
+
+def solve_bordered(
+    a: Float[Array, "n n"], u: Float[Array, "n k"], v: Float[Array, "n k"], r: Array, c: Array
+) -> tuple[Array, Array]:
+    """(x, λ) of the bordered system [a −u; vᵀ 0][x; λ] = [r; c], a symmetric positive definite.
+
+    By the Schur complement on the k border rows: a [y_r y_u] = [r u] (one :func:`solve_spd`),
+    then (vᵀ y_u) λ = c − vᵀ y_r and x = y_r + y_u λ. ``r`` (n,) or (n, m) and ``c`` (k,) or (k, m):
+    several right-hand sides at once. Meant for k ≪ n (here one floor constraint)."""
+    n, k = u.shape
+    many = r.ndim == 2
+    rr, cc = (r, c) if many else (r[:, None], c[:, None])
+    y = solve_spd(a, jnp.concatenate([rr, u], axis=1))
+    y_r, y_u = y[:, : rr.shape[1]], y[:, rr.shape[1] :]
+    schur = v.T @ y_u
+    rhs = cc - v.T @ y_r
+    lam = rhs / schur if k == 1 else solve_small(schur, rhs)
+    x = y_r + y_u @ lam
+    return (x, lam) if many else (x[:, 0], lam[:, 0])

@@ -31,6 +31,8 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float, Int
 
+from ._dense import lu_factor, lu_solve
+
 
 class Basis(eqx.Module):
     """Real DFT matrices for H harmonics and N samples; M = 2H + 1, coefficient order
@@ -130,51 +132,6 @@ def _pin(mat):
 def _flat(x):  # (M, M, a, b) -> (M·a, M·b) with (k, a), (l, b) order
     m, _, na, nb = x.shape
     return x.transpose(0, 2, 1, 3).reshape(m * na, m * nb)
-
-
-def lu_factor(a: Float[Array, "n n"]):
-    """LU with partial pivoting in plain JAX ops: (LU packed, row permutation, sign det P).
-
-    Not ``jax.scipy.linalg.lu_factor``: on CPU that calls LAPACK's getrf, whose OpenBLAS threads
-    (for n ≥ 33) made each tiny factorization ~300× slower on a loaded 2-core machine, and a
-    vmapped one inside the Newton while loop deadlocked XLA CPU at 500 lanes. Here n rank-1 updates
-    (a ``fori_loop``), batched under ``vmap``. Not unrolled: an elimination unrolled over the
-    static size (updating only the trailing submatrix) ran the foam-block 10⁴ grid 8–12 % faster
-    but compiled 26 s longer (first call 77 s against 51 s)."""
-    n = a.shape[-1]
-    rows = jnp.arange(n)
-
-    def body(k, c):
-        a, perm, sign = c
-        p = jnp.argmax(jnp.where(rows >= k, jnp.abs(a[:, k]), -1.0))
-        swap = jnp.where(rows == k, p, jnp.where(rows == p, k, rows))
-        a, perm = a[swap], perm[swap]
-        sign = jnp.where(p != k, -sign, sign)
-        below = rows > k
-        lk = jnp.where(below, a[:, k] / a[k, k], 0.0)
-        a = a - jnp.outer(lk, jnp.where(below, a[k], 0.0))
-        a = a.at[:, k].set(jnp.where(below, lk, a[:, k]))
-        return a, perm, sign
-
-    return jax.lax.fori_loop(0, n, body, (a, rows, jnp.ones((), a.dtype)))
-
-
-def lu_solve(lu, b: Array) -> Array:
-    """x with A x = b (b of shape (n,) or (n, k)) from :func:`lu_factor`'s result, by forward and
-    back substitution in plain JAX ops (XLA's triangular solve on CPU is BLAS trsm, see above)."""
-    mat, perm, _ = lu
-    n = mat.shape[-1]
-    cols = jnp.arange(n)
-    y = b[perm]
-
-    def fwd(i, y):  # unit lower triangle
-        return y.at[i].add(-jnp.where(cols < i, mat[i], 0.0) @ y)
-
-    def bwd(j, x):
-        i = n - 1 - j
-        return x.at[i].set((x[i] - jnp.where(cols > i, mat[i], 0.0) @ x) / mat[i, i])
-
-    return jax.lax.fori_loop(0, n, bwd, jax.lax.fori_loop(0, n, fwd, y))
 
 
 def _lu_sign(lu) -> Array:

@@ -37,6 +37,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
+from ..engine import solve_small
 from ..engine._model import G
 from ..foam._law import tangent_modulus
 from ..models.seat._model import Equilibrium, SeatOccupant, reduced_eigen
@@ -122,7 +123,7 @@ def implicit_equilibrium(model: SeatOccupant, iterations: int = 12) -> Equilibri
     x = jnp.concatenate([eq.q, eq.lam[None]])
     jac = jax.lax.stop_gradient(jax.jacfwd(model.static_residual)(x))
     r = model.static_residual(x)
-    x = x - jnp.linalg.solve(jac, r)
+    x = x - solve_small(jac, r)
     nq = model.n_q
     return Equilibrium(q=x[:nq], lam=x[nq], residual=jax.lax.stop_gradient(jnp.linalg.norm(r)))
 
@@ -186,7 +187,7 @@ def pieces_response(model: SeatOccupant, pieces: dict, freq_hz, accel) -> Array:
     foam = model.foam
     e_star = model.viscoelastic * jnp.sum(foam.a * 1j * w / (1j * w + foam.alpha))
     dyn = pieces["k"] + e_star * pieces["k1"] + 1j * w * pieces["c"] - w**2 * pieces["m"]
-    return pieces["basis"] @ jnp.linalg.solve(dyn, pieces["load"] * (-1j * accel))
+    return pieces["basis"] @ solve_small(dyn, pieces["load"] * (-1j * accel))
 
 
 def _log_power(model, pieces, index: int, accel):

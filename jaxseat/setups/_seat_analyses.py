@@ -316,12 +316,12 @@ def _transient_arrays(model: SeatOccupant, eq, drive: Harmonic, y0, ts, rtol, at
         return dict(
             q=q,
             points=model.points(q),
-            constraint=kin["phi"][0],
+            constraint=kin.phi,
             floor_force=lam * model.floor_normal_factor(q),
             kinetic=model.kinetic_energy(q, qd),
             gravity=model.gravity_energy(q),
             foam=model.foam_energy(q) + model.joint_energy(q),  # neck and pin springs (0 without)
-            strains=kin["eps"],
+            strains=kin.eps,
         )
 
     return jax.vmap(per_time)(ts, sol.ys), sol.result == diffrax.RESULTS.successful

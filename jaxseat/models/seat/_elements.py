@@ -43,38 +43,37 @@ class SeatElements(eqx.Module):
         w = energy_density(self.foam, self.element_strains(q))
         return jnp.sum(self.element_areas() * self.thickness() * w)
 
-    def foam_forces(self, kin: dict, s):
+    def foam_forces(self, kin, s):
         """Element normal forces (N) and the generalized foam force (elastic + Prony + damper).
 
         Elastic and Prony stresses act through the strain Jacobian (energy-consistent:
         Q = −Σ A t σ ∂ε/∂q); the damper force c·t·ε̇ (N) acts only in contact.
         Returns (elastic + Prony contact forces A·σ, Q_foam).
         """
-        eps, eps_dot = kin["eps"], kin["eps_dot"]
+        eps, eps_dot = kin.eps, kin.eps_dot
         t, area = self.thickness(), self.element_areas()
         contact = eps > 0
         sigma = total_stress(self.foam, eps, self.viscoelastic * s)
         damper = jnp.where(contact, self.seat.damping * t * eps_dot, 0.0)
         normal = area * sigma + damper
-        return area * sigma, -kin["Jeps"].T @ (t * normal)
+        return area * sigma, -kin.Jeps.T @ (t * normal)
 
     # --- friction --------------------------------------------------------------------------------
-    def _slip_jacobian(self, kin: dict) -> Float[Array, "n_el 2 n_q"]:
+    def _slip_jacobian(self, kin) -> Float[Array, "n_el 2 n_q"]:
         """∂(slip velocity of each skin point relative to its support surface)/∂q̇.
 
         On the fixed pan it is the skin point's Jacobian; on a pivoting back the back's surface
         point under P moves with θ̇_back·(−P_y, P_x), which is subtracted.
         """
         s = self.seat
-        ne, nq = s.n_elements, self.n_q
-        jac_p = kin["JP"].reshape(ne, 2, nq)
+        jac_p = kin.JP
         if not self.has_back_pivot:
             return jac_p
-        p_back = kin["P"].reshape(ne, 2)[s.n_bottom :]
+        p_back = kin.P[s.n_bottom :]
         r_perp = jnp.stack([-p_back[:, 1], p_back[:, 0]], axis=1)
         return jac_p.at[s.n_bottom :, :, self.back_index].add(-r_perp)
 
-    def seat_friction(self, q, qd, kin: dict, normal_force):
+    def seat_friction(self, q, qd, kin, normal_force):
         """Generalized interface friction force (N, N m) for the chosen friction model."""
         if self.friction == "none":
             return jnp.zeros(self.n_q)

@@ -11,7 +11,8 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
-from ...foam._law import prony_rate, total_stress
+from ...engine._dense import lu_factor, lu_solve, solve_small
+from ...foam._law import prony_rate
 
 
 def reduced_eigen(m_r, k_r):
@@ -33,32 +34,44 @@ class Equilibrium(eqx.Module):
 class SeatLinearization(eqx.Module):
     """Equilibrium, tangent space, reduced matrices and modes of :class:`SeatOccupant` (a mixin)."""
 
+    def potential_gradient(self, q, kin=None) -> Float[Array, " n_q"]:
+        """∇U (N, N m): gravity, elastic foam and the neck and pin springs, in closed form from
+        :meth:`kinematics` (the tests check it against autodiff of :meth:`potential_energy`)."""
+        rest = jnp.zeros_like(q)
+        kin = self.kinematics(q, rest) if kin is None else kin
+        s0 = jnp.zeros((self.seat.n_elements, self.foam.n_prony), q.dtype)
+        _, q_foam = self.foam_forces(kin, s0)
+        grad = self.gravity * (self.body_masses() @ kin.JG[:, 1]) - q_foam
+        if self.has_head or self.has_back_pivot:
+            grad = grad - self.joint_forces(q, rest)
+        return grad
+
     def static_residual(self, x: Float[Array, " n_q+1"]) -> Float[Array, " n_q+1"]:
-        """Equilibrium equations in x = (q, λ): [∇U − λ∇φ − Q_fric; φ] (N, N m; m)."""
+        """Equilibrium equations in x = (q, λ): [∇U − λ∇φ − Q_fric; φ] (N, N m; m); of the
+        friction models only "paper" (constant directions) acts at rest."""
         nq = self.n_q
         q, lam = x[:nq], x[nq]
-        grad_u = jax.grad(self.potential_energy)(q)
-        fric = jnp.zeros(nq)
-        if self.friction == "paper":  # constant-direction forces act at rest too
-            forces = self.element_areas() * total_stress(
-                self.foam, self.element_strains(q), jnp.zeros((self.seat.n_elements, self.foam.n_prony))
-            )
-            fric = self.seat_friction(q, jnp.zeros(nq), self.kinematics(q, jnp.zeros(nq)), forces)
-        return jnp.concatenate([grad_u - lam * jax.grad(self.constraint)(q) - fric, self.constraint(q)[None]])
+        rest = jnp.zeros_like(q)
+        kin = self.kinematics(q, rest)
+        r = self.potential_gradient(q, kin) - lam * kin.Jphi
+        if self.friction == "paper":
+            forces, _ = self.foam_forces(kin, jnp.zeros((self.seat.n_elements, self.foam.n_prony), q.dtype))
+            r = r - self.seat_friction(q, rest, kin, forces)
+        return jnp.concatenate([r, kin.phi[None]])
 
     def solve_equilibrium(self, q0=None, lam0=None, iterations: int | None = None) -> Equilibrium:
         """Newton's method on :meth:`static_residual` from q0 (default ``q_guess``)."""
         nq = self.n_q
         q0 = self.q_guess if q0 is None else q0
         if lam0 is None:  # least-squares multiplier at q0
-            bvec = jax.grad(self.constraint)(q0)
-            lam0 = bvec @ jax.grad(self.potential_energy)(q0) / (bvec @ bvec)
+            kin = self.kinematics(q0, jnp.zeros_like(q0))
+            lam0 = kin.Jphi @ self.potential_gradient(q0, kin) / (kin.Jphi @ kin.Jphi)
         x0 = jnp.concatenate([q0, jnp.atleast_1d(lam0)])
         n = self.newton_iterations if iterations is None else iterations
 
         def step(_, x):
-            r = self.static_residual(x)
-            return x - jnp.linalg.solve(jax.jacfwd(self.static_residual)(x), r)
+            r, jac = self.static_residual(x), jax.jacfwd(self.static_residual)(x)
+            return x - solve_small(jac, r)
 
         x = jax.lax.fori_loop(0, n, step, x0)
         r = self.static_residual(x)
@@ -141,20 +154,20 @@ class SeatLinearization(eqx.Module):
         contact = (self.element_strains(eq.q) > 0).astype(eq.q.dtype)
         jac = jac * contact[:, None]
         at = self.element_areas() * self.thickness()
-        comp = jac @ jnp.linalg.solve(k_r, jac.T) * at[None, :]  # (n_el, n_el): strain per Pa
+        comp = jac @ solve_small(k_r, jac.T) * at[None, :]  # (n_el, n_el): strain per Pa
         ne, npr = comp.shape[0], foam.n_prony
         a, al = foam.a, foam.alpha
         # ṡ_j = a_j ε̇ − α_j s_j with ε̇ = −C Ṡ, Ṡ = Σ_j ṡ_j  ⇒  Ṡ = −(I + ΣaC)⁻¹ Σ_k α_k s_k
-        inv = jnp.linalg.inv(jnp.eye(ne) + jnp.sum(a) * comp)
+        inv = solve_small(jnp.eye(ne) + jnp.sum(a) * comp, jnp.eye(ne))
         blocks = [
             [jnp.eye(ne) * al[j] * (j == k) - a[j] * comp @ inv * al[k] for k in range(npr)]
             for j in range(npr)
         ]
         rate_m = jnp.block(blocks)
-        lu = jax.scipy.linalg.lu_factor(rate_m)
+        lu = lu_factor(rate_m)
 
         def power_step(_, vg):
-            w = jax.scipy.linalg.lu_solve(lu, vg[0])
+            w = lu_solve(lu, vg[0])
             g = jnp.linalg.norm(w)
             return w / g, g
 
@@ -174,7 +187,7 @@ class SeatLinearization(eqx.Module):
         def rates(s_flat):
             s_el = s_flat.reshape(s.shape)
             qdd = self.accelerations(q, qd, s_el, zdd, kin, xdd)[0]
-            s_dot = self.viscoelastic * prony_rate(self.foam, kin["eps"], kin["eps_dot"], s_el)
+            s_dot = self.viscoelastic * prony_rate(self.foam, kin.eps, kin.eps_dot, s_el)
             return jnp.concatenate([jnp.zeros_like(qd), qdd, s_dot.reshape(-1)])
 
         return jax.jacfwd(rates)(s.reshape(-1))

@@ -30,7 +30,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
-from ...engine._dense import solve_small
+from ...engine._dense import solve_bordered
 from ...engine._model import G, Harmonic
 from ...foam._law import FoamParams, prony_rate, table1
 from .._foam_contact import FoamContactModel
@@ -41,6 +41,7 @@ from ._geometry import COORDINATE_UNITS as COORDINATE_UNITS
 from ._geometry import COORDINATES as COORDINATES
 from ._geometry import N_Q as N_Q
 from ._geometry import POINTS as POINTS
+from ._geometry import Kinematics as Kinematics
 from ._geometry import SeatGeometry
 from ._linear import Equilibrium as Equilibrium
 from ._linear import SeatLinearization
@@ -219,57 +220,7 @@ class SeatOccupant(SeatGeometry, SeatElements, SeatLinearization, FoamContactMod
         return u
 
     # --- forces ----------------------------------------------------------------------------------
-    def _geometry(self, q):
-        """Everything position-level the dynamics needs, flat: centres of mass (n_body×2), skin
-        points (n_el×2), strains (n_el), foot (2), φ (1)."""
-        pts = self.points(q)
-        coms = pts[4:] if not (self.has_head or self.has_back_pivot) else self.com_positions(q)
-        return jnp.concatenate(
-            [
-                coms.reshape(-1),
-                self.body_points(q).reshape(-1),
-                self.element_strains(q),
-                pts[3],
-                self.constraint(q)[None],
-            ]
-        )
-
-    def kinematics(self, q, qd) -> dict:
-        """Positions, Jacobians ∂/∂q and velocity-squared accelerations q̇ᵀ(∂²/∂q²)q̇ of the
-        centres of mass, skin points, strains, foot and φ, in one forward-mode pass.
-
-        M(q) = Σ m J_Gᵀ J_G + diag(0, 0, I) and h(q, q̇) = Σ m J_Gᵀ (q̇ᵀ∇²G q̇) follow; they equal
-        :meth:`mass_matrix` and :meth:`velocity_terms` (autodiff of T), which the tests check.
-        """
-        val, jac = jax.jvp(self._geometry, (q,), (qd,))[0], jax.jacfwd(self._geometry)(q)
-        curv = jax.jvp(lambda qq: jax.jvp(self._geometry, (qq,), (qd,))[1], (q,), (qd,))[1]
-        ne, nb, nq = self.seat.n_elements, self.n_bodies, self.n_q
-        g2 = 2 * nb
-        sl = {
-            "G": slice(0, g2),
-            "P": slice(g2, g2 + 2 * ne),
-            "eps": slice(g2 + 2 * ne, g2 + 3 * ne),
-            "D": slice(g2 + 3 * ne, g2 + 2 + 3 * ne),
-            "phi": slice(g2 + 2 + 3 * ne, g2 + 3 + 3 * ne),
-        }
-        out = {}
-        for k, sli in sl.items():
-            out[k] = val[sli]
-            out["J" + k] = jac[sli]
-            out["c" + k] = curv[sli]
-        masses = self.body_masses()
-        jg = out["JG"].reshape(nb, 2, nq)
-        mass = jnp.einsum("k,kai,kaj->ij", masses, jg, jg) + jnp.diag(
-            jnp.concatenate([jnp.zeros(2), self.body_inertias()])
-        )
-        out["M"] = mass
-        out["h"] = jnp.einsum("k,kai,ka->i", masses, jg, out["cG"].reshape(nb, 2))
-        out["JGy"] = jg[:, 1, :]
-        out["JGx"] = jg[:, 0, :]
-        out["eps_dot"] = out["Jeps"] @ qd
-        return out
-
-    def generalized_forces(self, q, qd, s, zdd, kin: dict | None = None, xdd=0.0):
+    def generalized_forces(self, q, qd, s, zdd, kin: Kinematics | None = None, xdd=0.0):
         """Applied generalized forces (all but the constraint) and the element contact forces (N).
 
         Gravity acts with g + z̈ and the fore-aft base acceleration ẍ_b (m/s²) as −ẍ_b Σ m J_Gx: in
@@ -278,56 +229,49 @@ class SeatOccupant(SeatGeometry, SeatElements, SeatLinearization, FoamContactMod
         """
         kin = self.kinematics(q, qd) if kin is None else kin
         forces, q_foam = self.foam_forces(kin, s)
-        q_grav = -(self.gravity + zdd) * (self.body_masses() @ kin["JGy"])
+        q_grav = -(self.gravity + zdd) * (self.body_masses() @ kin.JG[:, 1])
         if not _is_zero(xdd):
-            q_grav = q_grav - xdd * (self.body_masses() @ kin["JGx"])
+            q_grav = q_grav - xdd * (self.body_masses() @ kin.JG[:, 0])
         q_fric = self.seat_friction(q, qd, kin, forces)
         applied = q_grav + q_foam + q_fric
         if self.has_head or self.has_back_pivot:
             applied = applied + self.joint_forces(q, qd)
         return applied, forces
 
-    def accelerations(self, q, qd, s, zdd, kin: dict | None = None, xdd=0.0):
+    def accelerations(self, q, qd, s, zdd, kin: Kinematics | None = None, xdd=0.0):
         """Solve the bordered system ``[M −Bᵀ; B 0][q̈; λ] = [Q − h; −q̇ᵀ∇²φ q̇ − 2a B q̇ − b² φ]``.
 
         λ (N) is the floor's multiplier with the constraint force +λ∇φ (λ > 0: the floor pushes).
-        z̈ and ẍ_b are the vertical and fore-aft base accelerations (m/s²).
+        z̈ and ẍ_b are the vertical and fore-aft base accelerations (m/s²). By the Schur complement
+        on the constraint row (M is symmetric positive definite).
         Returns (q̈, λ, element contact forces, kinematics).
         """
-        nq = self.n_q
         kin = self.kinematics(q, qd) if kin is None else kin
-        mass, h = kin["M"], kin["h"]
         applied, forces = self.generalized_forces(q, qd, s, zdd, kin, xdd)
-        phi = kin["phi"][0]
-        bvec = kin["Jphi"][0]
-        curv = kin["cphi"][0]
-        phid = bvec @ qd
-        rhs_c = -curv - 2 * self.baumgarte_a * phid - self.baumgarte_b**2 * phi
+        bvec = kin.Jphi
+        rhs_c = -kin.cphi - 2 * self.baumgarte_a * (bvec @ qd) - self.baumgarte_b**2 * kin.phi
 
         def solve(bvec_eff):
-            top = jnp.concatenate([mass, -bvec_eff[:, None]], axis=1)
-            bot = jnp.concatenate([bvec, jnp.zeros(1)])[None]
-            sol = solve_small(jnp.concatenate([top, bot]), jnp.concatenate([applied - h, rhs_c[None]]))
-            return sol[:nq], sol[nq]
+            qdd, lam = solve_bordered(kin.M, bvec_eff[:, None], bvec[:, None], applied - kin.h, rhs_c[None])
+            return qdd, lam[0]
 
         qdd, lam = solve(bvec)
         if self.floor_friction:
             # Friction at the foot is μ_f·|λ|·|∇_Dφ| along the floor tangent, against the slip. It is
             # linear in λ for a given sign of λ, so the system stays one linear solve; the sign
             # comes from the frictionless solve.
-            jac_d = kin["JD"]
-            g_d = jax.grad(self._phi_of_foot)(kin["D"])
+            g_d = self._floor_gradient(kin.D)[0]
             tang = jnp.stack([g_d[1], -g_d[0]]) / jnp.linalg.norm(g_d)
-            v_t = (jac_d @ qd) @ tang
+            v_t = (kin.JD @ qd) @ tang
             fric = -self.seat.mu_floor * jnp.linalg.norm(g_d) * jnp.tanh(v_t / self.seat.slip_velocity) * tang
-            qdd, lam = solve(bvec + jnp.sign(lam) * (jac_d.T @ fric))
+            qdd, lam = solve(bvec + jnp.sign(lam) * (kin.JD.T @ fric))
         return qdd, lam, forces, kin
 
     def dynamics(self, q, qd, s, zdd, xdd=0.0):
         """(q̈, ṡ, kinematics) of the physical state (q, q̇, s) under the base accelerations z̈
         (vertical) and ẍ_b (fore-aft), m/s²."""
         qdd, _, _, kin = self.accelerations(q, qd, s, zdd, xdd=xdd)
-        s_dot = self.viscoelastic * prony_rate(self.foam, kin["eps"], kin["eps_dot"], s)
+        s_dot = self.viscoelastic * prony_rate(self.foam, kin.eps, kin.eps_dot, s)
         return qdd, s_dot, kin
 
     # --- engine interface ------------------------------------------------------------------------
@@ -346,14 +290,10 @@ class SeatOccupant(SeatGeometry, SeatElements, SeatLinearization, FoamContactMod
     def rate_offset_data(self, aux: Equilibrium) -> Float[Array, "n_q n_el"]:
         """K = −M_c⁻¹ J_εᵀ diag(c t²) at the static equilibrium (m/s per unit strain), M_c⁻¹ the
         floor-constrained inverse mass (the bordered system of :meth:`accelerations`)."""
-        nq = self.n_q
         kin = self.kinematics(aux.q, jnp.zeros_like(aux.q))
-        bvec = kin["Jphi"][0]
-        top = jnp.concatenate([kin["M"], -bvec[:, None]], axis=1)
-        bordered = jnp.concatenate([top, jnp.concatenate([bvec, jnp.zeros(1, bvec.dtype)])[None]])
-        force = -kin["Jeps"].T * (self.seat.damping * self.thickness() ** 2)  # (n_q, n_el)
-        rhs = jnp.concatenate([force, jnp.zeros((1, force.shape[1]), force.dtype)])
-        return jax.vmap(lambda col: solve_small(bordered, col)[:nq], in_axes=1, out_axes=1)(rhs)
+        force = -kin.Jeps.T * (self.seat.damping * self.thickness() ** 2)  # (n_q, n_el)
+        bvec = kin.Jphi[:, None]
+        return solve_bordered(kin.M, bvec, bvec, force, jnp.zeros((1, force.shape[1]), force.dtype))[0]
 
     def rate_offset(self, y, aux: Equilibrium, data) -> Float[Array, " n"]:
         """The balance's offset (:meth:`SteadyStateModel.rate_offset`): in the Prony rows
@@ -397,21 +337,21 @@ class SeatOccupant(SeatGeometry, SeatElements, SeatLinearization, FoamContactMod
     def strain_max(self) -> Array:
         return self.foam.strain_max
 
-    def vertical_force(self, qdd, kin: dict, zdd) -> Array:
+    def vertical_force(self, qdd, kin: Kinematics, zdd) -> Array:
         """Total vertical force of seat and floor on the occupant (N) = Σ m (ÿ_G + z̈ + g), summed
         over the occupant's bodies (the head included, a pivoting seat back not)."""
         nb, no = self.n_bodies, self.n_occupant_bodies
-        acc = kin["JGy"] @ qdd + kin["cG"].reshape(nb, 2)[:, 1]
+        acc = kin.JG[:, 1] @ qdd + kin.cG[:, 1]
         masses = self.body_masses()
         if no < nb:
             acc, masses = acc[:no], masses[:no]
         return jnp.sum(masses * (acc + zdd + self.gravity))
 
-    def horizontal_force(self, qdd, kin: dict, xdd=0.0) -> Array:
+    def horizontal_force(self, qdd, kin: Kinematics, xdd=0.0) -> Array:
         """Total fore-aft force of seat, back and floor on the occupant (N) = Σ m (ẍ_G + ẍ_b),
         summed over the occupant's bodies (the head included, a pivoting seat back not)."""
         nb, no = self.n_bodies, self.n_occupant_bodies
-        acc = kin["JGx"] @ qdd + kin["cG"].reshape(nb, 2)[:, 0]
+        acc = kin.JG[:, 0] @ qdd + kin.cG[:, 0]
         masses = self.body_masses()
         if no < nb:
             acc, masses = acc[:no], masses[:no]

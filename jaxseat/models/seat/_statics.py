@@ -25,7 +25,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from ...engine._dense import solve_small
+from ...engine._dense import solve_bordered, solve_small
 from ...foam._law import FoamParams, elastic_stress
 from ._model import Equilibrium, SeatOccupant, compiled_equilibrium, reduced_eigen
 
@@ -145,14 +145,10 @@ def settle(
         q, qd = y[:nq], y[nq:]
         s = jnp.zeros((m.seat.n_elements, m.foam.n_prony))
         qdd, _, _, kin = m.accelerations(q, qd, s, 0.0)
-        mass, bvec = kin["M"], kin["Jphi"][0]
+        bvec = kin.Jphi[:, None]
         # the extra damping enters like an applied force: solve its share on the tangent space
-        top = jnp.concatenate([mass, -bvec[:, None]], axis=1)
-        bot = jnp.concatenate([bvec, jnp.zeros(1)])[None]
-        extra = solve_small(
-            jnp.concatenate([top, bot]), jnp.concatenate([-SETTLE_RATE * mass @ qd, jnp.zeros(1)])
-        )
-        return jnp.concatenate([qd, qdd + extra[:nq]])
+        extra, _ = solve_bordered(kin.M, bvec, bvec, -SETTLE_RATE * kin.M @ qd, jnp.zeros(1))
+        return jnp.concatenate([qd, qdd + extra])
 
     sol = diffrax.diffeqsolve(
         diffrax.ODETerm(rhs),
@@ -460,7 +456,7 @@ def linear_response(model: SeatOccupant, eq: Equilibrium, freq_hz, accel) -> Arr
     k_v = jac.T @ ((at * e_star)[:, None] * jac)
     dyn = k_r + k_v + 1j * w * c_r - w**2 * m_r
     load = -basis.T @ model.base_load(q) * (-1j * accel)
-    return basis @ jnp.linalg.solve(dyn, load)
+    return basis @ solve_small(dyn, load)
 
 
 def storage_natural_frequencies(model: SeatOccupant, eq: Equilibrium, iterations: int = 30) -> Array:

@@ -1,9 +1,10 @@
-"""The command line's on-disk cache of compiled programs (JAX's persistent compilation cache).
+"""An on-disk cache of compiled programs (JAX's persistent compilation cache), for the CLI and for
+library users (``jaxseat.enable_compile_cache()``).
 
-Most of a first ``jaxseat`` run on a CPU is XLA compiling the vector field, its Jacobians and the
-solvers; the compiled programs do not depend on parameter values, only on shapes and settings. The
-CLI keeps them in ``$JAXSEAT_CACHE_DIR`` (default ``~/.cache/jaxseat/xla``, or under
-``$XDG_CACHE_HOME``), so a second run with the same grid shapes skips that compile. The value
+Most of a first run on a CPU is XLA compiling the vector field, its Jacobians and the solvers; the
+compiled programs do not depend on parameter values, only on shapes and static settings. The cache
+keeps them in ``$JAXSEAT_CACHE_DIR`` (default ``~/.cache/jaxseat/xla``, or under
+``$XDG_CACHE_HOME``), so a second process with the same shapes skips that compile. The value
 ``off`` turns the cache off. Nothing evicts old programs (a size limit would need the
 ``filelock`` package); the directory may be deleted at any time. The library itself
 (``import jaxseat``) changes no JAX setting.
@@ -45,12 +46,18 @@ def runtime_checks_as_nan() -> str:
     return mode
 
 
-def enable_compile_cache(setting: str | None = None) -> Path | None:
-    """Turn on the persistent compilation cache at ``setting`` (a directory; ``"off"``: none;
-    None: ``$JAXSEAT_CACHE_DIR`` or :func:`default_cache_dir`). Returns the directory in use."""
+def enable_compile_cache(path: str | os.PathLike | None = None) -> Path | None:
+    """Keep compiled programs on disk at ``path`` (a directory; ``"off"``: no cache; None:
+    ``$JAXSEAT_CACHE_DIR`` or :func:`default_cache_dir`), as the CLI does. Returns the directory in
+    use, or None when off.
+
+    Changes two global settings, which is why ``import jaxseat`` does not call it: JAX's
+    compilation-cache directory (programs that compile in under 1 s are not stored), and equinox's
+    runtime checks, which then return NaN instead of raising (unless ``EQX_ON_ERROR`` is set), so
+    that a program holding one can be cached; a grid flags such points as non-finite."""
     import jax
 
-    setting = setting if setting is not None else os.environ.get("JAXSEAT_CACHE_DIR")
+    setting = os.fspath(path) if path is not None else os.environ.get("JAXSEAT_CACHE_DIR")
     if setting is not None and setting.strip().lower() in ("off", "none", "0", ""):
         return None
     path = Path(setting).expanduser() if setting else default_cache_dir()

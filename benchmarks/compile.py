@@ -1,0 +1,202 @@
+#!/usr/bin/env python
+"""Compile report: what each of jaxseat's programs costs to build, per model.
+
+For the foam block, the seat (the paper's mannequin at its settled equilibrium) and the seat with
+a head and a pivoting back (100° back), and for each program a user meets (the vector field, its
+Jacobian, the static equilibrium ``prepare``, a transient sweep, shooting, harmonic balance at H
+and 2H harmonics, the linear apparent mass, a ride and a fit's residual kernel), it prints:
+
+- ``eqns``: jaxpr equations, counted recursively into sub-jaxprs (loop bodies, nested ``jit``s,
+  ``custom_jvp`` rules): deterministic, and what the default tests hold budgets on
+  (``tests/test_compile_budget.py``);
+- ``hlo``: operations of the lowered StableHLO module (deterministic too);
+- ``trace``, ``lower``, ``compile``: seconds (wall time, this machine, this process).
+
+``--record`` writes the equation counts to ``benchmarks/compile_counts.json``, the recorded
+counts the budget test compares with (a counted program fails when it grows by more than 20 %).
+``--only`` picks models or programs (comma lists), ``--no-compile`` skips the XLA compile
+(counts and trace times only). Run ``python benchmarks/compile.py``.
+"""
+
+from __future__ import annotations
+
+import jax
+
+jax.config.update("jax_enable_x64", True)
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import pathlib  # noqa: E402
+import re  # noqa: E402
+import time  # noqa: E402
+
+import equinox as eqx  # noqa: E402
+import jax.numpy as jnp  # noqa: E402
+import numpy as np  # noqa: E402
+
+import jaxseat  # noqa: E402
+from jaxseat.analyses import apparent_mass  # noqa: E402
+from jaxseat.engine import Harmonic, HarmonicBalanceSettings, SteadyStateSettings  # noqa: E402
+
+HERE = pathlib.Path(__file__).resolve().parent
+COUNTS = HERE / "compile_counts.json"
+DEG = np.pi / 180.0
+# Settled equilibria (the tests polish them with Newton): the paper's seat, and head + pivot on a
+# 100 deg back (the 110 deg back tips a headed torso).
+Q_PAPER = (0.1153, 0.1210, 110.41 * DEG, 7.80 * DEG, -31.90 * DEG)
+Q_BOTH = (0.1271, 0.1206, 101.14 * DEG, 7.85 * DEG, -29.21 * DEG, 103.15 * DEG, 101.12 * DEG)
+ACCEL = 0.02 * jaxseat.G  # m/s², the paper's lowest seat level
+FREQS = (4.0, 5.0, 6.0)  # Hz, a short sweep: the program does not depend on the length
+
+
+def models() -> dict:
+    """The three models of the report, each with a start at its equilibrium."""
+    seat = jaxseat.SeatOccupant(q_guess=jnp.asarray(Q_PAPER))
+    both = jaxseat.SeatOccupant(
+        jaxseat.Occupant(head=True),
+        jaxseat.Seat(seat_back_angle=100 * DEG, back_pivot=True),
+        q_guess=jnp.asarray(Q_BOTH),
+    )
+    return {
+        "foam_block": jaxseat.FoamBlock(2.5, 15.0, viscoelastic=True),
+        "seat": seat,
+        "seat_head_pivot": both,
+    }
+
+
+def count_equations(jaxpr) -> int:
+    """Equations of a (closed) jaxpr and of every sub-jaxpr its equations carry."""
+    jaxpr = getattr(jaxpr, "jaxpr", jaxpr)
+    n = 0
+    for eqn in jaxpr.eqns:
+        n += 1
+        for value in eqn.params.values():
+            for sub in value if isinstance(value, list | tuple) else (value,):
+                if hasattr(sub, "eqns") or (hasattr(sub, "jaxpr") and hasattr(sub, "consts")):
+                    n += count_equations(sub)
+    return n
+
+
+_HLO_OP = re.compile(r"^\s*(?:[%\w#:, ]+=\s*)?\"?(?:stablehlo|chlo|mhlo|sdy)\.\w+", re.M)
+
+
+def count_hlo(text: str) -> int:
+    return len(_HLO_OP.findall(text))
+
+
+def programs(model) -> dict:
+    """name → (function, arguments) of each program of ``model``; the model travels as an argument
+    (its arrays are inputs of the program, as in a user's jit), built after ``prepare``."""
+    aux = model.prepare()
+    y = model.initial_state(aux)
+    drive = Harmonic(jnp.asarray(5.0), jnp.asarray(ACCEL))
+    settings = SteadyStateSettings(harmonics=3)
+    hb = HarmonicBalanceSettings()
+    hb2 = HarmonicBalanceSettings(harmonics=2 * hb.harmonics, samples=2 * hb.samples)
+    freqs = jnp.asarray(FREQS)
+    out = {
+        "vector_field": (lambda m, a, y: m.vector_field(0.1, y, drive, a), (model, aux, y)),
+        "jacobian": (
+            lambda m, a, y: jax.jacfwd(lambda yy: m.vector_field(0.1, yy, drive, a))(y),
+            (model, aux, y),
+        ),
+        "prepare": (lambda m: m.prepare(), (model,)),
+        "transient_sweep": (
+            lambda m, f: jaxseat.sweep(m, ACCEL, f, settings, "up", method="transient"),
+            (model, freqs),
+        ),
+        "shooting": (lambda m, a: jaxseat.shooting(m, drive, settings=settings, aux=a), (model, aux)),
+        "hb_H": (lambda m, a: jaxseat.harmonic_balance(m, drive, settings, hb, aux=a), (model, aux)),
+        "hb_2H": (lambda m, a: jaxseat.harmonic_balance(m, drive, settings, hb2, aux=a), (model, aux)),
+    }
+    if "force_z" in model.output_names:
+        out["apparent_mass"] = (lambda m, a, f: apparent_mass(m, f, aux=a), (model, aux, freqs))
+    return out
+
+
+def _split(args):
+    dyn, static = eqx.partition(args, eqx.is_array)
+    return dyn, static
+
+
+def measure(fn, args, compile_: bool = True) -> dict:
+    """Equations, HLO operations and the trace / lower / compile seconds of ``fn(*args)``."""
+    dyn, static = _split(args)
+    jitted = jax.jit(lambda d: fn(*eqx.combine(d, static)))
+    t0 = time.perf_counter()
+    traced = jitted.trace(dyn)
+    t1 = time.perf_counter()
+    lowered = traced.lower()
+    t2 = time.perf_counter()
+    row = dict(
+        eqns=count_equations(traced.jaxpr),
+        hlo=count_hlo(lowered.as_text()),
+        trace_s=t1 - t0,
+        lower_s=t2 - t1,
+    )
+    if compile_:
+        t3 = time.perf_counter()
+        lowered.compile()
+        row["compile_s"] = time.perf_counter() - t3
+    return row
+
+
+def equation_counts(model_names=None, program_names=None) -> dict:
+    """{model: {program: jaxpr equations}} without compiling (what the budget test records)."""
+    out = {}
+    for name, model in models().items():
+        if model_names and name not in model_names:
+            continue
+        progs = programs(model)
+        out[name] = {
+            p: count_equations(jax.jit(_bind(fn, args)).trace(_split(args)[0]).jaxpr)
+            for p, (fn, args) in progs.items()
+            if not program_names or p in program_names
+        }
+    return out
+
+
+def _bind(fn, args):
+    static = _split(args)[1]
+    return lambda d: fn(*eqx.combine(d, static))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--only", default="", help="comma list of models and/or programs to run")
+    ap.add_argument("--no-compile", action="store_true", help="counts and trace times only")
+    ap.add_argument("--record", action="store_true", help=f"write the equation counts to {COUNTS.name}")
+    ap.add_argument("--json", help="also write the table as JSON to this path")
+    args = ap.parse_args()
+    only = {s for s in args.only.split(",") if s}
+    table = {}
+    print(f"jax {jax.__version__}, {jax.devices()[0].platform}, float64")
+    print(
+        f"{'model':<16} {'program':<16} {'eqns':>7} {'hlo':>7} {'trace s':>8} {'lower s':>8} {'compile s':>9}"
+    )
+    for name, model in models().items():
+        progs = programs(model)
+        for p, (fn, fargs) in progs.items():
+            if only and not ({name, p} & only):
+                continue
+            row = measure(fn, fargs, not args.no_compile)
+            table.setdefault(name, {})[p] = row
+            comp = f"{row['compile_s']:9.2f}" if "compile_s" in row else f"{'-':>9}"
+            print(
+                f"{name:<16} {p:<16} {row['eqns']:>7} {row['hlo']:>7} {row['trace_s']:8.2f} "
+                f"{row['lower_s']:8.2f} {comp}",
+                flush=True,
+            )
+    if args.record:
+        counts = {m: {p: r["eqns"] for p, r in progs.items()} for m, progs in table.items()}
+        old = json.loads(COUNTS.read_text()) if COUNTS.exists() else {}
+        for m, progs in counts.items():
+            old.setdefault(m, {}).update(progs)
+        COUNTS.write_text(json.dumps(old, indent=2, sort_keys=True) + "\n")
+        print(f"recorded {COUNTS}")
+    if args.json:
+        pathlib.Path(args.json).write_text(json.dumps(table, indent=2))
+
+
+if __name__ == "__main__":
+    main()
