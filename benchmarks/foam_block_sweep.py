@@ -26,6 +26,10 @@ therefore does exactly the work it would do inside a full scipy sweep, and both 
 same initial-value problem there, which makes the accuracy comparison point-by-point.
 ``--scipy-fraction 1`` runs the full scipy sweeps (pure scipy continuation, no jaxseat states).
 
+Unless ``--no-hb``, the same grid is solved again by harmonic balance (``method="harmonic_balance"``)
+in the same process, and its throughput and ratio against scipy are printed beside the main method's,
+with its harmonic-1 amplitudes against the main method's.
+
 Run ``python benchmarks/foam_block_sweep.py`` (``--quick`` for a smoke run, ``--help`` for options).
 """
 
@@ -260,6 +264,11 @@ def main(argv=None) -> int:
         choices=("transient", "shooting"),
         help="jaxseat's steady-state method (scipy keeps the transient plan)",
     )
+    p.add_argument(
+        "--no-hb",
+        action="store_true",
+        help="skip the second jaxseat run by harmonic balance (printed beside the main method)",
+    )
     p.add_argument("--repeats", type=int, default=None, help="timed jaxseat runs after the first (default 3)")
     p.add_argument("--json", metavar="PATH", help="also write the numbers to PATH as JSON")
     args = p.parse_args(argv)
@@ -295,18 +304,23 @@ def main(argv=None) -> int:
     print(f"settings: SteadyStateSettings({settings_table(st)}); jaxseat method {args.method!r}")
 
     # ---- jaxseat --------------------------------------------------------------------------------
-    def run_jax():
+    def run_jax(method):
         t0, c0 = time.perf_counter(), time.process_time()
-        out = jaxseat.sweep_grid(models, accels, freqs, st, "both", method=args.method)
+        out = jaxseat.sweep_grid(models, accels, freqs, st, "both", method=method)
         jax.block_until_ready(out)
         return out, time.perf_counter() - t0, time.process_time() - c0
 
-    out, t_first, _ = run_jax()
-    times, cpus = [], []
-    for _ in range(max(1, repeats)):
-        out, t, c = run_jax()
-        times.append(t)
-        cpus.append(c)
+    def timed(method):
+        """(result, first call s, timed runs s, their CPU s) of the grid by ``method``."""
+        out, t_first, _ = run_jax(method)
+        times, cpus = [], []
+        for _ in range(max(1, repeats)):
+            out, t, c = run_jax(method)
+            times.append(t)
+            cpus.append(c)
+        return out, t_first, times, cpus
+
+    out, t_first, times, cpus = timed(args.method)
     t_best = min(times)
     compile_s = t_first - times[0]
     jax_rate = n_points / t_best
@@ -383,6 +397,32 @@ def main(argv=None) -> int:
         rhs_with_tangents_per_point=float(rhs_tangents.mean()),
     )
     rc = 0 if np.all(status == 0) else 1
+
+    hb_rate = None
+    if args.method != "harmonic_balance" and not args.no_hb:
+        out_hb, hb_first, hb_times, hb_cpus = timed("harmonic_balance")
+        hb_rate, hb_rate_cpu = n_points / min(hb_times), n_points / min(hb_cpus)
+        hb_status = np.asarray(out_hb.status)
+        amp_hb = np.abs(np.asarray(out_hb.coeffs)[:, :, :, 0, 1])
+        diff_hb = np.abs(amp_hb - amp_jax) / np.nanmax(amp_jax, axis=(1, 2), keepdims=True)
+        print("\n-- jaxseat sweep_grid, method 'harmonic_balance' --")
+        print(
+            f"first call {hb_first:.2f} s, timed runs {', '.join(f'{t:.3f}' for t in hb_times)} s; "
+            f"throughput {hb_rate:.1f} steady states/s ({hb_rate / jax_rate:.2f} x {args.method!r}); "
+            f"per CPU second {hb_rate_cpu:.1f} /s"
+        )
+        print(
+            f"status ok {int((hb_status == 0).sum())}/{n_points}; |X_1| against {args.method!r}: "
+            f"max {np.nanmax(diff_hb):.1e} of each case's peak (median {np.nanmedian(diff_hb):.1e})"
+        )
+        result.update(
+            hb_first_call_s=hb_first,
+            hb_times_s=hb_times,
+            hb_rate=hb_rate,
+            hb_rate_cpu=hb_rate_cpu,
+            hb_status_ok=int((hb_status == 0).sum()),
+            hb_max_diff_of_peak=float(np.nanmax(diff_hb)),
+        )
 
     # ---- scipy ----------------------------------------------------------------------------------
     if fraction > 0:
@@ -480,6 +520,10 @@ def main(argv=None) -> int:
             f"{'met' if ratio >= TARGET_RATIO else 'NOT met'})"
         )
         print(f"ratio per process CPU second {ratio_cpu:8.1f} x  (less sensitive to other load)")
+        if hb_rate is not None:
+            print(f"harmonic balance throughput  {hb_rate:8.1f} steady states/s")
+            print(f"ratio harmonic balance/scipy {hb_rate / sp_rate:8.1f} x  (beside {ratio:.1f} x)")
+            result.update(hb_ratio=hb_rate / sp_rate)
         print(f"total solver steps (jaxseat) {int(steps.sum()):8d}")
         print(f"max rel diff |X_1|           {np.nanmax(rel):8.1e}")
         result.update(

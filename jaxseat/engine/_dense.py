@@ -1,5 +1,5 @@
-"""Small dense linear solves in plain JAX ops: no LAPACK custom call, and programs that compile
-small (every elimination is a ``fori_loop`` over the rows, not unrolled over the static size).
+"""Small dense linear solves in plain JAX ops: no LAPACK custom call, and programs that trace
+small (every elimination is one ``fori_loop`` body in the jaxpr, whatever the size).
 
 No LAPACK: jaxlib 0.10 runs a batched ``jnp.linalg.solve`` on CPU as LAPACK ``getrf`` spread over
 XLA's intra-op thread pool; when two such batched factorizations run at once (independent
@@ -8,9 +8,12 @@ waits for tasks queued behind the other, and on a 2-core machine the program dea
 thread blocked in ``ParallelBatchMap``, no CPU used). OpenBLAS threads for n ≥ 33 also made each
 tiny factorization some 300× slower on a loaded 2-core machine.
 
-Looped, not unrolled: a program unrolled over n grows as n² equations, and every program that
-calls the equations of motion (integrators, Jacobians, harmonic balance, statics) compiles it
-again. Under ``vmap`` the loops batch; both differentiation modes go through them.
+Loops: a Python loop over the rows would grow the jaxpr as n² equations, traced again by every
+program that calls the equations of motion. A ``fori_loop`` keeps one body; ``unroll=True`` has
+XLA unroll it when lowering, which for the seat's 5–7 rows compiled faster and ran faster than the
+rolled loop (the seat's harmonic balance solve: compile 19.0 s against 23.5 s, run 38 ms against
+65 ms; ``benchmarks/compile.py``). Under ``vmap`` the loops batch; both differentiation modes go
+through them.
 """
 
 from __future__ import annotations
@@ -20,10 +23,11 @@ import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 
-def lu_factor(a: Float[Array, "n n"]):
+def lu_factor(a: Float[Array, "n n"], unroll: bool = False):
     """LU with partial pivoting: (LU packed, row permutation, sign det P), n rank-1 updates in a
-    ``fori_loop``. An elimination unrolled over the static size ran the foam-block 10⁴ grid
-    8–12 % faster but compiled 26 s longer (first call 77 s against 51 s)."""
+    ``fori_loop`` (``unroll``: unrolled when lowered, for a handful of rows). An elimination
+    unrolled over the static size ran the foam-block 10⁴ grid 8–12 % faster but compiled 26 s
+    longer (first call 77 s against 51 s)."""
     n = a.shape[-1]
     rows = jnp.arange(n)
 
@@ -39,10 +43,10 @@ def lu_factor(a: Float[Array, "n n"]):
         a = a.at[:, k].set(jnp.where(below, lk, a[:, k]))
         return a, perm, sign
 
-    return jax.lax.fori_loop(0, n, body, (a, rows, jnp.ones((), a.dtype)))
+    return jax.lax.fori_loop(0, n, body, (a, rows, jnp.ones((), a.dtype)), unroll=unroll)
 
 
-def lu_solve(lu, b: Array) -> Array:
+def lu_solve(lu, b: Array, unroll: bool = False) -> Array:
     """x with A x = b (b of shape (n,) or (n, k)) from :func:`lu_factor`'s result, by forward and
     back substitution in ``fori_loop``s (XLA's triangular solve on CPU is BLAS trsm, see above)."""
     mat, perm, _ = lu
@@ -57,13 +61,15 @@ def lu_solve(lu, b: Array) -> Array:
         i = n - 1 - j
         return x.at[i].set((x[i] - jnp.where(cols > i, mat[i], 0.0) @ x) / mat[i, i])
 
-    return jax.lax.fori_loop(0, n, bwd, jax.lax.fori_loop(0, n, fwd, y))
+    y = jax.lax.fori_loop(0, n, fwd, y, unroll=unroll)
+    return jax.lax.fori_loop(0, n, bwd, y, unroll=unroll)
 
 
-def solve_small(a: Float[Array, "n n"], b: Array) -> Array:
+def solve_small(a: Float[Array, "n n"], b: Array, unroll: bool = False) -> Array:
     """x with a x = b (b of shape (n,) or (n, k)) for a general small a, by LU with partial
-    pivoting (:func:`lu_factor`); as accurate as LAPACK's ``getrf``/``getrs``."""
-    return lu_solve(lu_factor(a), b)
+    pivoting (:func:`lu_factor`); as accurate as LAPACK's ``getrf``/``getrs``. ``unroll``: the
+    loops unrolled when lowered (for a handful of rows: smaller and faster to compile there)."""
+    return lu_solve(lu_factor(a, unroll), b, unroll)
 
 
 def solve_spd(a: Float[Array, "n n"], b: Array) -> Array:

@@ -70,7 +70,7 @@ class SeatLinearization(eqx.Module):
         n = self.newton_iterations if iterations is None else iterations
 
         def step(_, x):
-            r, jac = self.static_residual(x), jax.jacfwd(self.static_residual)(x)
+            jac, r = jax.jacfwd(lambda z: (self.static_residual(z),) * 2, has_aux=True)(x)
             return x - solve_small(jac, r)
 
         x = jax.lax.fori_loop(0, n, step, x0)
