@@ -4,7 +4,9 @@
 For the foam block, the seat (the paper's mannequin at its settled equilibrium) and the seat with
 a head and a pivoting back (100° back), and for each program a user meets (the vector field, its
 Jacobian, the static equilibrium ``prepare``, a transient sweep, shooting, harmonic balance at H
-and 2H harmonics, the linear apparent mass, a ride and a fit's residual kernel), it prints:
+and 2H harmonics, the linear apparent mass, a ride's time-domain solve (1 s of a 1 kHz floor
+record) and a fit's kernel (harmonic-balance amplitudes at three frequencies with their
+forward-mode derivative in the foam damper)), it prints:
 
 - ``eqns``: jaxpr equations, counted recursively into sub-jaxprs (loop bodies, nested ``jit``s,
   ``custom_jvp`` rules): deterministic, and what the default tests hold budgets on
@@ -30,13 +32,14 @@ import pathlib  # noqa: E402
 import re  # noqa: E402
 import time  # noqa: E402
 
+import diffrax  # noqa: E402
 import equinox as eqx  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 
 import jaxseat  # noqa: E402
 from jaxseat.analyses import apparent_mass  # noqa: E402
-from jaxseat.engine import Harmonic, HarmonicBalanceSettings, SteadyStateSettings  # noqa: E402
+from jaxseat.engine import Harmonic, HarmonicBalanceSettings, SampledSignal, SteadyStateSettings  # noqa: E402
 
 HERE = pathlib.Path(__file__).resolve().parent
 COUNTS = HERE / "compile_counts.json"
@@ -111,7 +114,57 @@ def programs(model) -> dict:
     }
     if "force_z" in model.output_names:
         out["apparent_mass"] = (lambda m, a, f: apparent_mass(m, f, aux=a), (model, aux, freqs))
+    # A ride: 1 s of a 1 kHz floor record through the integrator (the vector field under a sampled
+    # drive, the program a ride's time-domain solve runs).
+    floor = 0.5 * jnp.sin(2 * jnp.pi * 5.0 * jnp.arange(1001) * 1e-3)
+    out["ride_step"] = (lambda m, a, fl: _ride(m, a, y, fl), (model, aux, floor))
+    # A fit's kernel: harmonic-1 amplitudes at three frequencies by harmonic balance and their
+    # forward-mode derivative with respect to the foam damper (what a Gauss-Newton step needs).
+    out["fit_kernel"] = (
+        lambda m, f: jax.jvp(lambda c: _amplitudes(m, c, f, settings, hb), (1.0,), (1.0,)),
+        (model, freqs),
+    )
     return out
+
+
+def _ride(model, aux, y0, floor, dt=1e-3):
+    """The time-domain part of a ride: the vector field under the sampled floor, saved at every
+    sample, steps clipped to the samples (as ``jaxseat ride`` runs it)."""
+    drive = SampledSignal(floor, dt)
+    ts = jnp.arange(floor.shape[0]) * dt
+    sol = diffrax.diffeqsolve(
+        diffrax.ODETerm(lambda t, yy, _: model.vector_field(t, yy, drive, aux)),
+        diffrax.Tsit5(),
+        0.0,
+        ts[-1],
+        0.25 * dt,
+        y0,
+        saveat=diffrax.SaveAt(ts=ts),
+        stepsize_controller=diffrax.ClipStepSizeController(
+            diffrax.PIDController(rtol=1e-7, atol=1e-9), step_ts=ts
+        ),
+        max_steps=100_000,
+        throw=False,
+    )
+    return sol.ys
+
+
+def _damper(model, scale):
+    """The model with its foam damper scaled by ``scale`` (the block's damping, the seat's c)."""
+    if isinstance(model, jaxseat.FoamBlock):
+        return eqx.tree_at(lambda m: m.damping, model, model.damping * scale)
+    return eqx.tree_at(lambda m: m.seat.damping, model, model.seat.damping * scale)
+
+
+def _amplitudes(model, scale, freqs, settings, hb):
+    model = _damper(model, scale)
+    aux = model.prepare()
+
+    def one(f):
+        orbit = jaxseat.harmonic_balance(model, Harmonic(f, ACCEL), settings, hb, aux=aux)
+        return jnp.abs(orbit.coeffs[:, 1])
+
+    return jax.vmap(one)(freqs)
 
 
 def _split(args):

@@ -16,15 +16,15 @@ _spec.loader.exec_module(report)
 RECORDED = json.loads(report.COUNTS.read_text())
 GROWTH = 1.20  # a counted program fails when it grows by more than 20 % over its record
 BUDGETS = {("seat", "vector_field"): 500, ("seat", "jacobian"): 1500}
-# The seats' solver programs take 5-10 s each to trace; the default run counts the default
-# method's (harmonic balance at H), the slow run the rest.
+# The seats' solver programs take 5-10 s each to trace and a fit kernel 6-20 s; the default run
+# counts the default method's (harmonic balance at H), the slow run the rest.
 HEAVY = {"transient_sweep", "shooting", "hb_2H"}
 
 
 def _cases():
     for model, progs in sorted(RECORDED.items()):
         for prog in sorted(progs):
-            slow = model != "foam_block" and prog in HEAVY
+            slow = (model != "foam_block" and prog in HEAVY) or prog == "fit_kernel"
             yield pytest.param(model, prog, id=f"{model}-{prog}", marks=[pytest.mark.slow] if slow else [])
 
 

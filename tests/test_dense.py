@@ -49,8 +49,8 @@ def test_bordered_system_batched_and_differentiated():
         )
 
 
-@settings(max_examples=20, deadline=None)
-@given(n=st.integers(1, 8), k=st.integers(1, 3), seed=st.integers(0, 2**31 - 1))
+@settings(max_examples=12, deadline=None)  # a few sizes: each new shape compiles anew
+@given(n=st.sampled_from([1, 5, 8]), k=st.sampled_from([1, 2]), seed=st.integers(0, 2**31 - 1))
 def test_spd_and_bordered_solves_match_lapack(n, k, seed):
     """solve_spd on an SPD matrix and solve_bordered on [A −U; Vᵀ 0], one and several right-hand
     sides, against numpy's LAPACK on the assembled systems."""

@@ -1,7 +1,7 @@
 """The seat's closed-form kinematics (the point table, the element strains, the floor constraint)
 against forward- and reverse-mode autodiff of the position-level functions, for every model
-structure (headless and rigid, head, pivoting back, both), and the closed-form ∇U against autodiff
-of the potential energy."""
+structure (headless and rigid; head, pivoting back and a curved back together), and the closed-form
+∇U against autodiff of the potential energy."""
 
 import equinox as eqx
 import jax
@@ -12,11 +12,15 @@ from hypothesis import strategies as st
 
 from jaxseat.models.seat import Occupant, Seat, SeatOccupant
 
+# The paper's structure, and one with every extension (head, pivoting back, a curved back profile,
+# unequal element counts); each structure compiles its own checks.
 MODELS = {
     "plain": SeatOccupant(q_guess=jnp.zeros(5)),
-    "head": SeatOccupant(Occupant(head=True), q_guess=jnp.zeros(6)),
-    "pivot": SeatOccupant(seat=Seat(back_pivot=True, profile_back=(0.1, 0.02, -0.05)), q_guess=jnp.zeros(6)),
-    "both": SeatOccupant(Occupant(head=True), Seat(back_pivot=True), q_guess=jnp.zeros(7)),
+    "both": SeatOccupant(
+        Occupant(head=True),
+        Seat(back_pivot=True, profile_back=(0.1, 0.02, -0.05), n_bottom=6, n_back=5),
+        q_guess=jnp.zeros(7),
+    ),
 }
 BASE = np.array([0.115, 0.121, 1.93, 0.136, -0.557, 1.93, 1.93])  # near the seated posture
 

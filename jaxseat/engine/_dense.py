@@ -91,9 +91,9 @@ def solve_spd(a: Float[Array, "n n"], b: Array) -> Array:
 def solve_bordered(
     a: Float[Array, "n n"], u: Float[Array, "n k"], v: Float[Array, "n k"], r: Array, c: Array
 ) -> tuple[Array, Array]:
-    """(x, λ) of the bordered system [a −u; vᵀ 0][x; λ] = [r; c], a symmetric positive definite.
+    """(x, λ) of the bordered system ``[a −u; vᵀ 0] [x; λ] = [r; c]``, a symmetric positive definite.
 
-    By the Schur complement on the k border rows: a [y_r y_u] = [r u] (one :func:`solve_spd`),
+    By the Schur complement on the k border rows: ``a [y_r y_u] = [r u]`` (one :func:`solve_spd`),
     then (vᵀ y_u) λ = c − vᵀ y_r and x = y_r + y_u λ. ``r`` (n,) or (n, m) and ``c`` (k,) or (k, m):
     several right-hand sides at once. Meant for k ≪ n (here one floor constraint)."""
     n, k = u.shape
