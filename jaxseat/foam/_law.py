@@ -83,11 +83,8 @@ def elastic_stress(foam: FoamParams, eps: ArrayLike) -> Array:
     """Elastic stress σ_e(ε) in Pa: zero for ε ≤ 0, polynomial up to ε_max, C1-linear beyond."""
     eps = jnp.asarray(eps, dtype=float)
     em = foam.strain_max
-    # one Horner pass for the strains and ε_max together: the rule unrolls per coefficient, and a
-    # benchmark ran it 4× faster under vmap than a log-depth (Estrin) form of fewer equations
-    both = _poly(foam.k, jnp.concatenate([jnp.clip(eps, 0.0, em).reshape(-1), em.reshape(1)]))
-    inside, at_max = both[:-1].reshape(eps.shape), both[-1]
-    beyond = at_max + _poly_prime(foam.k, em) * (eps - em)
+    inside = _poly(foam.k, jnp.clip(eps, 0.0, em))
+    beyond = _poly(foam.k, em) + _poly_prime(foam.k, em) * (eps - em)
     return jnp.where(eps <= 0.0, 0.0, jnp.where(eps < em, inside, beyond))
 
 
