@@ -167,17 +167,16 @@ def _amplitudes(model, scale, freqs, settings, hb):
     return jax.vmap(one)(freqs)
 
 
-def _split(args):
+def trace(fn, args):
+    """``fn(*args)`` traced as one jitted program with the arrays of ``args`` as its inputs."""
     dyn, static = eqx.partition(args, eqx.is_array)
-    return dyn, static
+    return jax.jit(lambda d: fn(*eqx.combine(d, static))).trace(dyn)
 
 
 def measure(fn, args, compile_: bool = True) -> dict:
     """Equations, HLO operations and the trace / lower / compile seconds of ``fn(*args)``."""
-    dyn, static = _split(args)
-    jitted = jax.jit(lambda d: fn(*eqx.combine(d, static)))
     t0 = time.perf_counter()
-    traced = jitted.trace(dyn)
+    traced = trace(fn, args)
     t1 = time.perf_counter()
     lowered = traced.lower()
     t2 = time.perf_counter()
@@ -192,26 +191,6 @@ def measure(fn, args, compile_: bool = True) -> dict:
         lowered.compile()
         row["compile_s"] = time.perf_counter() - t3
     return row
-
-
-def equation_counts(model_names=None, program_names=None) -> dict:
-    """{model: {program: jaxpr equations}} without compiling (what the budget test records)."""
-    out = {}
-    for name, model in models().items():
-        if model_names and name not in model_names:
-            continue
-        progs = programs(model)
-        out[name] = {
-            p: count_equations(jax.jit(_bind(fn, args)).trace(_split(args)[0]).jaxpr)
-            for p, (fn, args) in progs.items()
-            if not program_names or p in program_names
-        }
-    return out
-
-
-def _bind(fn, args):
-    static = _split(args)[1]
-    return lambda d: fn(*eqx.combine(d, static))
 
 
 def main() -> None:

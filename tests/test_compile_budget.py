@@ -36,7 +36,7 @@ def programs():
 @pytest.mark.parametrize("model,prog", list(_cases()))
 def test_program_within_its_recorded_count(programs, model, prog):
     fn, args = programs[model][prog]
-    n = report.count_equations(report.jax.jit(report._bind(fn, args)).trace(report._split(args)[0]).jaxpr)
+    n = report.count_equations(report.trace(fn, args).jaxpr)
     recorded = RECORDED[model][prog]
     assert n <= GROWTH * recorded, (
         f"{model} {prog}: {n} jaxpr equations, {n / recorded - 1:+.0%} over the recorded {recorded}"

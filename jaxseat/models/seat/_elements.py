@@ -14,7 +14,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 from ...foam._law import energy_density, total_stress
-from ._geometry import _e
+from ._geometry import Kinematics, _e
 
 
 class SeatElements(eqx.Module):
@@ -43,7 +43,7 @@ class SeatElements(eqx.Module):
         w = energy_density(self.foam, self.element_strains(q))
         return jnp.sum(self.element_areas() * self.thickness() * w)
 
-    def foam_forces(self, kin, s):
+    def foam_forces(self, kin: Kinematics, s):
         """Element normal forces (N) and the generalized foam force (elastic + Prony + damper).
 
         Elastic and Prony stresses act through the strain Jacobian (energy-consistent:
@@ -59,7 +59,7 @@ class SeatElements(eqx.Module):
         return area * sigma, -kin.Jeps.T @ (t * normal)
 
     # --- friction --------------------------------------------------------------------------------
-    def _slip_jacobian(self, kin) -> Float[Array, "n_el 2 n_q"]:
+    def _slip_jacobian(self, kin: Kinematics) -> Float[Array, "n_el 2 n_q"]:
         """∂(slip velocity of each skin point relative to its support surface)/∂q̇.
 
         On the fixed pan it is the skin point's Jacobian; on a pivoting back the back's surface
@@ -73,7 +73,7 @@ class SeatElements(eqx.Module):
         r_perp = jnp.stack([-p_back[:, 1], p_back[:, 0]], axis=1)
         return jac_p.at[s.n_bottom :, :, self.back_index].add(-r_perp)
 
-    def seat_friction(self, q, qd, kin, normal_force):
+    def seat_friction(self, q, qd, kin: Kinematics, normal_force):
         """Generalized interface friction force (N, N m) for the chosen friction model."""
         if self.friction == "none":
             return jnp.zeros(self.n_q)

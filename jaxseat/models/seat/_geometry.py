@@ -201,13 +201,25 @@ class SeatGeometry(eqx.Module):
         ang = jnp.concatenate([q[2:], jnp.stack([self.seat.seat_pan_angle, self.seat.seat_back_angle])])
         return jnp.cos(ang), jnp.sin(ang)
 
-    def _positions(self, q) -> Float[Array, "n_pt 2"]:
-        """Every row of the point table at q (m)."""
+    def _frame(self, q):
+        """(e, e⊥, w, α, β, positions): the unit vectors e(θ), e⊥(θ) of the extended angle table
+        ((na + 2, 2) each), the point table and every row of it at q (m)."""
         na = self.n_q - 2
         c, s = self._trig(q)
+        e, ep = jnp.stack([c, s], -1), jnp.stack([-s, c], -1)
         w, alpha, beta = self._point_table()
-        e, ep = jnp.stack([c[:na], s[:na]], -1), jnp.stack([-s[:na], c[:na]], -1)
-        return w[:, None] * q[:2] + alpha @ e + beta @ ep
+        return e, ep, w, alpha, beta, w[:, None] * q[:2] + alpha @ e[:na] + beta @ ep[:na]
+
+    def _positions(self, q) -> Float[Array, "n_pt 2"]:
+        """Every row of the point table at q (m)."""
+        return self._frame(q)[-1]
+
+    def _length_terms(self, p, e, ep):
+        """Per element u = P·e⊥(φ), v = cos(θ_seg − φ) and e(θ_seg), e⊥(φ), e(φ) (φ: the support
+        line's angle): the length is σ u / v."""
+        lay = self._element_layout()
+        n_sup, t_sup, e_seg = lay["sup"] @ ep, lay["sup"] @ e, lay["seg"] @ e
+        return jnp.sum(p * n_sup, -1), jnp.sum(e_seg * t_sup, -1), e_seg, n_sup, t_sup
 
     # --- bodies ----------------------------------------------------------------------------------
     def points(self, q: Float[Array, " n_q"]) -> Float[Array, "n_pt 2"]:
@@ -300,12 +312,9 @@ class SeatGeometry(eqx.Module):
 
     def element_lengths(self, q) -> Float[Array, " n_el"]:
         """Distance from each skin point to its support line along −n_seg (m)."""
-        c, s = self._trig(q)
-        lay = self._element_layout()
-        e, ep = jnp.stack([c, s], -1), jnp.stack([-s, c], -1)
-        u = jnp.sum(self.body_points(q) * (lay["sup"] @ ep), -1)  # P · e⊥(φ)
-        v = jnp.sum((lay["seg"] @ e) * (lay["sup"] @ e), -1)  # cos(θ_seg − φ)
-        return lay["sign"] * u / v
+        e, ep, *_, pos = self._frame(q)
+        u, v, *_ = self._length_terms(pos[self._rows()["skin"]], e, ep)
+        return self._element_layout()["sign"] * u / v
 
     # --- floor pan -------------------------------------------------------------------------------
     def foot_floor(self, q) -> Float[Array, " 2"]:
@@ -343,31 +352,23 @@ class SeatGeometry(eqx.Module):
         the tests check both."""
         nq, na = self.n_q, self.n_q - 2
         rows, lay = self._rows(), self._element_layout()
-        c, s = self._trig(q)
-        e, ep = jnp.stack([c, s], -1), jnp.stack([-s, c], -1)  # (na + 2, 2)
-        w, alpha, beta = self._point_table()
+        e, ep, w, alpha, beta, pos = self._frame(q)
         om = qd[2:]
-        pos = w[:, None] * q[:2] + alpha @ e[:na] + beta @ ep[:na]
         # ∂P/∂θ_k = α_k e⊥_k − β_k e_k; ∂P/∂B = w·I
         jac_ang = alpha[:, None, :] * ep[:na].T[None] - beta[:, None, :] * e[:na].T[None]  # (n_pt, 2, na)
-        jac_b = w[:, None, None] * np.eye(2)[None]
-        jac = jnp.concatenate([jnp.broadcast_to(jac_b, (w.shape[0], 2, 2)), jac_ang], axis=2)
+        jac = jnp.concatenate([w[:, None, None] * np.eye(2)[None], jac_ang], axis=2)
         curv = -((alpha * om**2) @ e[:na] + (beta * om**2) @ ep[:na])
 
         # element lengths l = σ u / v, u = P·e⊥(φ), v = cos(θ_seg − φ) (φ: support angle)
-        sel_seg, sel_sup, sign = lay["seg"], lay["sup"], lay["sign"]
         p, jp = pos[rows["skin"]], jac[rows["skin"]]
-        n_sup, t_sup = sel_sup @ ep, sel_sup @ e  # e⊥(φ), e(φ) = −∂e⊥(φ)/∂φ
-        e_seg = sel_seg @ e
+        u, v, e_seg, n_sup, t_sup = self._length_terms(p, e, ep)  # t_sup = e(φ) = −∂e⊥(φ)/∂φ
         # ∂/∂q of θ_seg and φ (a pivoting back's φ is the coordinate θ_back; the pan's is fixed)
-        col_seg = np.pad(sel_seg[:, :na], ((0, 0), (2, 0)))
-        col_sup = np.pad(sel_sup[:, :na], ((0, 0), (2, 0)))
-        u = jnp.sum(p * n_sup, -1)
+        col_seg = np.pad(lay["seg"][:, :na], ((0, 0), (2, 0)))
+        col_sup = np.pad(lay["sup"][:, :na], ((0, 0), (2, 0)))
         ju = jnp.einsum("iaq,ia->iq", jp, n_sup) - jnp.sum(p * t_sup, -1)[:, None] * col_sup
-        v = jnp.sum(e_seg * t_sup, -1)
         sin_psi = jnp.sum(e_seg * n_sup, -1)  # sin(θ_seg − φ)
         jv = -sin_psi[:, None] * (col_seg - col_sup)
-        scale = sign / self.thickness()  # ε = 1 − l/t = 1 − (σ/t)·u/v
+        scale = lay["sign"] / self.thickness()  # ε = 1 − l/t = 1 − (σ/t)·u/v
         jeps = -scale[:, None] * (ju / v[:, None] - (u / v**2)[:, None] * jv)
         eps = 1.0 - scale * u / v
         eps_dot = jeps @ qd

@@ -11,7 +11,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
-from ...engine._dense import lu_factor, lu_solve, solve_small
+from ...engine import lu_factor, lu_solve, solve_small
 from ...foam._law import prony_rate
 
 

@@ -30,7 +30,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
-from ...engine._dense import solve_bordered
+from ...engine import solve_bordered
 from ...engine._model import G, Harmonic
 from ...foam._law import FoamParams, prony_rate, table1
 from .._foam_contact import FoamContactModel

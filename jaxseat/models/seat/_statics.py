@@ -25,7 +25,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from ...engine._dense import solve_bordered, solve_small
+from ...engine import solve_bordered, solve_small
 from ...foam._law import FoamParams, elastic_stress
 from ._model import Equilibrium, SeatOccupant, compiled_equilibrium, reduced_eigen
 
