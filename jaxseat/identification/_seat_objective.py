@@ -125,7 +125,9 @@ def implicit_equilibrium(model: SeatOccupant, iterations: int = 12) -> Equilibri
     r = model.static_residual(x)
     x = x - solve_small(jac, r)
     nq = model.n_q
-    return Equilibrium(q=x[:nq], lam=x[nq], residual=jax.lax.stop_gradient(jnp.linalg.norm(r)))
+    return Equilibrium(
+        q=x[:nq], lam=x[nq], residual=jax.lax.stop_gradient(jnp.linalg.norm(r)), tolerance=eq.tolerance
+    )
 
 
 def _safe_sqrt(x):

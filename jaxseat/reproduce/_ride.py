@@ -94,7 +94,7 @@ def _thickness_kernel(base, q0, path, restart, f_hz):
             good = jnp.isfinite(eq.residual) & (eq.residual < 1e-6)
             return jnp.where(good, eq.q, c[0]), eq  # a failed substep keeps the last good q
 
-        start = Equilibrium(q=q, lam=jnp.zeros(()), residual=jnp.full((), jnp.inf))
+        start = Equilibrium(q=q, lam=jnp.zeros(()), residual=jnp.full((), jnp.inf), tolerance=jnp.zeros(()))
         q, eq = jax.lax.fori_loop(1, SUBSTEPS + 1, sub, (q, start))
         return (q, t), eq
 

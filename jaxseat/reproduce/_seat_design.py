@@ -120,7 +120,7 @@ def implicit_equilibrium(model: SeatOccupant) -> Equilibrium:
     x0 = jax.lax.stop_gradient(jnp.concatenate([eq.q, eq.lam[None]]))
     r = model.static_residual(x0)
     x = x0 - jnp.linalg.solve(jax.jacfwd(model.static_residual)(x0), r)
-    return Equilibrium(q=x[:-1], lam=x[-1], residual=eq.residual)
+    return Equilibrium(q=x[:-1], lam=x[-1], residual=eq.residual, tolerance=eq.tolerance)
 
 
 def seat_quantities(base, theta, q_guess, f_hz, psd) -> Float[Array, " 5+n"]:

@@ -235,7 +235,7 @@ def _ratio_data(coeffs, b1, d3, idx: dict, ratios: list, along: int) -> dict:
 def _models_with_failures(spec, foam, points, reports) -> SeatOccupant:
     """Models of a grid where some points have no plausible equilibrium: those get a NaN
     ``q_guess``, which the steady-state solvers flag at once (status "nonfinite", NaN results)."""
-    ok = [r is not None and r.residual < 1e-9 and r.stable and r.plausible for r in reports]
+    ok = [r is not None and r.converged and r.stable and r.plausible for r in reports]
     if not any(ok):
         raise ConfigError(
             "seat equilibrium: no grid point has a stable, plausible static equilibrium; check the "

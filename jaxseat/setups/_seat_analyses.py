@@ -164,7 +164,10 @@ def _equilibrium_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
             g, stack(lambda r: r.plausible, (), bool), "1", "plausibility checks (see the docs: model/seat)"
         ),
         "converged": variable(
-            g, stack(lambda r: r.residual < 1e-9, (), bool), "1", "Newton residual below 1e-9"
+            g,
+            stack(lambda r: r.converged, (), bool),
+            "1",
+            "Newton residual below 1e-10 of the weight plus the joint stiffnesses",
         ),
     }
     coords = {
@@ -206,7 +209,7 @@ def _mode_arrays(models: list[SeatOccupant], reports: list[EquilibriumReport], g
 def _modes_dataset(spec: RunSpec, foam: FoamParams) -> xr.Dataset:
     grid, points = _point_dicts(spec, include_accel=False)
     reports = equilibria(spec, foam, points, grid, strict=len(points) == 1)  # a grid flags points
-    good = [r is not None and r.residual < 1e-9 and r.stable and r.plausible for r in reports]
+    good = [r is not None and r.converged and r.stable and r.plausible for r in reports]
     models = [
         seat_model(p, spec.extra, foam, q_guess=r.q if ok else None)
         for p, r, ok in zip(points, reports, good, strict=True)

@@ -20,7 +20,7 @@ import numpy as np
 from ..foam._law import FoamParams
 from ..io._config import ModelSection
 from ..io._schema import ConfigError, Group, Key, check_keys, group_values, nonneg, positive, validate_value
-from ..models.seat._model import Occupant, Seat, SeatOccupant
+from ..models.seat._model import Occupant, Seat, SeatOccupant, initial_posture
 from ._address import Address, config_setter, element, leaf
 from ._seat_extensions import (
     OCCUPANT_TABLES,
@@ -252,6 +252,8 @@ def seat_model(p: dict, extra: dict, foam: FoamParams, q_guess=None, axis: str =
         back_pivot=back_pivot,
     )
     model_kw["viscoelastic"] = float(model_kw["viscoelastic"])
+    if q_guess is None:  # the caller settles (warm starts along a grid)
+        q_guess = initial_posture(occ, seat)
     return SeatOccupant(
         occ,
         seat,

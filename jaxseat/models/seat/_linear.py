@@ -22,13 +22,24 @@ def reduced_eigen(m_r, k_r):
     return lam, li.T @ v
 
 
+RESIDUAL_RTOL = 1e-10  # converged: residual ≤ RESIDUAL_RTOL × the model's force scale
+
+
 class Equilibrium(eqx.Module):
     """Static equilibrium: q* (m, rad), the constraint multiplier λ (N, floor force = λ·|∇_D φ|),
-    and the norm of the residual of the equilibrium equations (N, N m)."""
+    the norm of the residual of the equilibrium equations (N, N m) and the bound it must meet
+    (N, N m; ``None``: only finiteness is known)."""
 
     q: Float[Array, " n_q"]
     lam: Float[Array, ""]
     residual: Float[Array, ""]
+    tolerance: Float[Array, ""] | None = None
+
+    @property
+    def converged(self) -> Array:
+        """Whether the residual is finite and within ``tolerance`` (a bool array; works under jit)."""
+        ok = jnp.isfinite(self.residual) & jnp.all(jnp.isfinite(self.q))
+        return ok if self.tolerance is None else ok & (self.residual <= self.tolerance)
 
 
 class SeatLinearization(eqx.Module):
@@ -45,6 +56,14 @@ class SeatLinearization(eqx.Module):
         if self.has_head or self.has_back_pivot:
             grad = grad - self.joint_forces(q, rest)
         return grad
+
+    def force_scale(self) -> Array:
+        """The scale of the equilibrium equations (N, N m as N): the weight g·Σm plus each joint
+        spring's moment at 1 rad, so that a stiff pin's round-off counts as converged."""
+        scale = self.gravity * jnp.sum(self.body_masses())
+        for _, k, _, _ in self._joint_axes():
+            scale = scale + k
+        return scale
 
     def static_residual(self, x: Float[Array, " n_q+1"]) -> Float[Array, " n_q+1"]:
         """Equilibrium equations in x = (q, λ): [∇U − λ∇φ − Q_fric; φ] (N, N m; m); of the
@@ -75,7 +94,12 @@ class SeatLinearization(eqx.Module):
 
         x = jax.lax.fori_loop(0, n, step, x0)
         r = self.static_residual(x)
-        return Equilibrium(q=x[:nq], lam=x[nq], residual=jnp.linalg.norm(r[:nq]) + 0.0 * r[nq])
+        return Equilibrium(
+            q=x[:nq],
+            lam=x[nq],
+            residual=jnp.linalg.norm(r[:nq]) + 0.0 * r[nq],
+            tolerance=RESIDUAL_RTOL * self.force_scale(),
+        )
 
     def tangent_basis(self, q) -> Float[Array, "n_q n_q-1"]:
         """Orthonormal basis of the constraint tangent space (null space of ∇φ), differentiable.

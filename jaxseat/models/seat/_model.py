@@ -28,6 +28,7 @@ from typing import ClassVar
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
 from ...engine import solve_bordered
@@ -47,6 +48,8 @@ from ._linear import Equilibrium as Equilibrium
 from ._linear import SeatLinearization
 from ._linear import reduced_eigen as reduced_eigen
 from ._mannequin import DEG as DEG
+from ._settle import EquilibriumError, explain_no_equilibrium, settled_guess
+from ._settle import compiled_equilibrium as compiled_equilibrium
 from ._support import Seat as Seat
 
 FRICTION_MODELS = ("none", "coulomb", "paper")
@@ -108,8 +111,10 @@ class SeatOccupant(SeatGeometry, SeatElements, SeatLinearization, FoamContactMod
             with ``seat.back_pivot``) and the foam law.
         viscoelastic: 1.0 keeps the Prony terms, 0.0 drops them (float, so both share a program).
         baumgarte_a, baumgarte_b: constraint stabilization rates (1/s), φ̈ + 2a φ̇ + b² φ = 0.
-        q_guess: starting point of the Newton solve in :meth:`prepare` (m, rad); set it to a
-            settled equilibrium (see ``jaxseat.seat_equilibrium``) so Newton converges at once.
+        q_guess: starting point of the Newton solve in :meth:`prepare` (m, rad). Left out, it is
+            the settled static equilibrium (damped settling from :func:`initial_posture`, then
+            Newton; computed once per set of parameter values), or the generic posture where the
+            fields are traced or batched or no equilibrium is found (:meth:`prepare` then fails).
         newton_iterations: Newton steps in :meth:`prepare` (static).
         friction: "none" | "coulomb" | "paper" at the seat interfaces (static).
         floor_friction: foot–floor Coulomb friction on/off (static).
@@ -170,7 +175,8 @@ class SeatOccupant(SeatGeometry, SeatElements, SeatLinearization, FoamContactMod
         self.friction = friction
         self.floor_friction = floor_friction
         self.newton_iterations = newton_iterations
-        if q_guess is None:
+        settle = q_guess is None
+        if settle:
             q_guess = initial_posture(self.occupant, self.seat)
         self.q_guess = _f(q_guess)
         if self.q_guess.shape[-1:] != (self.n_q,):
@@ -178,6 +184,8 @@ class SeatOccupant(SeatGeometry, SeatElements, SeatLinearization, FoamContactMod
                 f"q_guess has shape {self.q_guess.shape}; this model has {self.n_q} coordinates "
                 f"{self.coordinates}"
             )
+        if settle:  # a seated posture: the settled equilibrium, where it can be found here
+            self.q_guess = settled_guess(self)
 
     def _output_names(self) -> tuple[str, ...]:
         return output_names(self.has_head, self.has_back_pivot)
@@ -276,7 +284,14 @@ class SeatOccupant(SeatGeometry, SeatElements, SeatLinearization, FoamContactMod
 
     # --- engine interface ------------------------------------------------------------------------
     def prepare(self) -> Equilibrium:
-        return compiled_equilibrium(self)
+        """The static equilibrium by Newton from ``q_guess``. Unconverged (residual above its
+        relative tolerance), q* is NaN, which the solvers flag; called outside jit it raises
+        :class:`~jaxseat.models.seat.EquilibriumError` saying what keeps the seat from one."""
+        eq = compiled_equilibrium(self)
+        if not isinstance(eq.residual, jax.core.Tracer) and not bool(np.all(eq.converged)):
+            q0 = initial_posture(self.occupant, self.seat)
+            raise EquilibriumError(explain_no_equilibrium(self, eq, q0))
+        return eqx.tree_at(lambda e: e.q, eq, jnp.where(eq.converged, eq.q, jnp.nan))
 
     def n_state(self) -> int:
         return 2 * self.n_q + self.seat.n_elements * self.foam.n_prony
@@ -383,6 +398,7 @@ class SeatOccupant(SeatGeometry, SeatElements, SeatLinearization, FoamContactMod
         return jnp.concatenate(parts)
 
 
+@eqx.filter_jit
 def initial_posture(occupant: Occupant, seat: Seat) -> Float[Array, " n_q"]:
     """A generic seated posture to start the settling from (m, rad).
 
@@ -431,10 +447,3 @@ def shin_angle_on_floor(model: SeatOccupant, q: Float[Array, " n_q"]) -> Array:
     lo, hi = jax.lax.fori_loop(0, 60, bisect, (lo0, hi0))
     ok = (phi(lo0) <= 0) & (phi(hi0) > 0)
     return jnp.where(ok, 0.5 * (lo + hi), jnp.nan)
-
-
-@eqx.filter_jit
-def compiled_equilibrium(model: SeatOccupant, q0=None, iterations: int | None = None) -> Equilibrium:
-    """:meth:`~SeatOccupant.solve_equilibrium` as one compiled program per model structure and
-    ``iterations``: called outside jit op by op, its loop was compiled again at every call."""
-    return model.solve_equilibrium(q0, iterations=iterations)

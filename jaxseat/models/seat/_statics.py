@@ -25,20 +25,26 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from ...engine import solve_bordered, solve_small
+from ...engine import solve_small
 from ...foam._law import FoamParams, elastic_stress
-from ._model import Equilibrium, SeatOccupant, compiled_equilibrium, reduced_eigen
+from ._linear import RESIDUAL_RTOL
+from ._model import Equilibrium, SeatOccupant, reduced_eigen
+from ._settle import (
+    _FLOOR_KEYS,
+    NEWTON_ITERATIONS,
+    EquilibriumError,
+    _frictionless,
+    _newton_outcome,
+    _posture_findings,
+    _settling_story,
+    compiled_equilibrium,
+    settle,
+)
+from ._settle import SETTLE_RATE as SETTLE_RATE
+from ._settle import SETTLE_SECONDS as SETTLE_SECONDS
 
-SETTLE_SECONDS = 4.0  # s of damped settling; the slowest settled mode (≈1.7 Hz) is overdamped
-SETTLE_RATE = 15.0  # 1/s, mass-proportional damping added during settling
-NEWTON_ITERATIONS = 30
-RESIDUAL_TOL = 1e-9  # N, N m
 HEAD_HALF_DEPTH = 0.4  # back of the head behind its axis, as a fraction of the head's length
 BACK_SWING = 15.0  # deg, largest plausible rotation of a pivoting back from its nominal angle
-
-
-class EquilibriumError(ValueError):
-    """No stable, plausible static equilibrium was found; the message says what failed."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -49,6 +55,7 @@ class EquilibriumReport:
     lam: float  # constraint multiplier (N)
     floor_force: float  # floor normal force λ·|∇_D φ| (N)
     residual: float  # norm of the equilibrium equations (N, N m)
+    tolerance: float  # the residual of a converged equilibrium is at most this (N, N m)
     strains: np.ndarray  # per element, bottom first
     forces: np.ndarray  # elastic element forces (N)
     points: np.ndarray  # A, B, C, D, G1, G2, G3[, E, G4] (m)
@@ -66,9 +73,16 @@ class EquilibriumReport:
     back_rotation: float | None = None  # θ_back − θ_s (rad) of a pivoting back
 
     @property
+    def converged(self) -> bool:
+        return bool(np.isfinite(self.residual) and self.residual <= self.tolerance)
+
+    @property
     def equilibrium(self) -> Equilibrium:
         return Equilibrium(
-            q=jnp.asarray(self.q), lam=jnp.asarray(self.lam), residual=jnp.asarray(self.residual)
+            q=jnp.asarray(self.q),
+            lam=jnp.asarray(self.lam),
+            residual=jnp.asarray(self.residual),
+            tolerance=jnp.asarray(self.tolerance),
         )
 
     def summary(self) -> str:
@@ -88,7 +102,8 @@ class EquilibriumReport:
             f"forces sum {self.forces[:nb].sum():.1f} N",
             f"back strains {np.round(self.strains[nb:], 3).tolist()}, "
             f"forces sum {self.forces[nb:].sum():.1f} N",
-            f"residual {self.residual:.2e}; stable {self.stable}; plausible {self.plausible}",
+            f"residual {self.residual:.2e} (converged below {self.tolerance:.1e}); stable {self.stable}; "
+            f"plausible {self.plausible}",
         ]
         if self.head_clearance is not None:
             lines.append(f"back of the head {self.head_clearance:.4f} m in front of the seat back")
@@ -98,72 +113,6 @@ class EquilibriumReport:
         if failed:
             lines.append("failed checks: " + ", ".join(failed))
         return "\n".join(lines)
-
-
-def _frictionless(model: SeatOccupant, viscoelastic: float, seat=None, foam=None) -> SeatOccupant:
-    """A copy of ``model`` without interface and floor friction (friction is a static field)."""
-    return SeatOccupant(
-        occupant=model.occupant,
-        seat=model.seat if seat is None else seat,
-        foam=model.foam if foam is None else foam,
-        viscoelastic=viscoelastic,
-        baumgarte_a=model.baumgarte_a,
-        baumgarte_b=model.baumgarte_b,
-        q_guess=model.q_guess,
-        gravity=model.gravity,
-        friction="none",
-        floor_friction=False,
-        newton_iterations=model.newton_iterations,
-    )
-
-
-def elastic_variant(model: SeatOccupant) -> SeatOccupant:
-    """The model without Prony terms and interface friction (for settling and modes)."""
-    return _frictionless(model, 0.0)
-
-
-@eqx.filter_jit
-def settle(
-    model: SeatOccupant,
-    q0: Float[Array, " n_q"],
-    seconds: float = SETTLE_SECONDS,
-    *,
-    rtol: float = 1e-7,
-    atol: float = 1e-9,
-    max_steps: int = 100_000,
-) -> Array:
-    """Damped settling under gravity from rest at q0 (m, rad); returns the final q.
-
-    Elastic foam, no friction, and an extra damping force −κ·M(q)·q̇ (κ = SETTLE_RATE).
-    Non-finite where the integration fails (e.g. the foot leaves the floor pan's valid branch).
-    ``rtol``/``atol`` (m, rad) and ``max_steps``: the integrator's (a start for Newton needs less).
-    """
-    m = elastic_variant(model)
-    nq = m.n_q
-
-    def rhs(t, y, args):
-        q, qd = y[:nq], y[nq:]
-        s = jnp.zeros((m.seat.n_elements, m.foam.n_prony))
-        qdd, _, _, kin = m.accelerations(q, qd, s, 0.0)
-        bvec = kin.Jphi[:, None]
-        # the extra damping enters like an applied force: solve its share on the tangent space
-        extra, _ = solve_bordered(kin.M, bvec, bvec, -SETTLE_RATE * kin.M @ qd, jnp.zeros(1))
-        return jnp.concatenate([qd, qdd + extra])
-
-    sol = diffrax.diffeqsolve(
-        diffrax.ODETerm(rhs),
-        diffrax.Tsit5(),
-        0.0,
-        seconds,
-        1e-3,
-        jnp.concatenate([q0, jnp.zeros(nq)]),
-        stepsize_controller=diffrax.PIDController(rtol=rtol, atol=atol),
-        max_steps=max_steps,
-        throw=False,
-    )
-    q = sol.ys[-1, :nq]
-    ok = sol.result == diffrax.RESULTS.successful
-    return jnp.where(ok & jnp.all(jnp.isfinite(q)), q, jnp.nan)
 
 
 @eqx.filter_jit
@@ -190,6 +139,7 @@ def _report_arrays(model: SeatOccupant, eq: Equilibrium):
         floor_factor=model.floor_normal_factor(q),
         eig=eig,
         residual=jnp.linalg.norm(model.static_residual(jnp.concatenate([q, eq.lam[None]]))),
+        tolerance=RESIDUAL_RTOL * model.force_scale(),
     )
 
 
@@ -227,6 +177,7 @@ def check_equilibrium(model: SeatOccupant, eq: Equilibrium) -> EquilibriumReport
         lam=lam,
         floor_force=lam * float(r["floor_factor"]),
         residual=float(r["residual"]),
+        tolerance=float(r["tolerance"]),
         strains=eps,
         forces=r["forces"],
         points=r["points"],
@@ -259,63 +210,53 @@ def seat_equilibrium(
             neighbouring equilibrium (parameter continuation) should skip settling.
         settle_first: damped settling before Newton (recommended from a generic posture).
         raise_on_failure: raise :class:`EquilibriumError` unless the equilibrium converged
-            (residual < 1e-9), is stable and is plausible.
+            (residual ≤ 1e-10 of the weight plus the joint stiffnesses), is stable and is
+            plausible; the message says what keeps the seat from one, in config keys.
     """
     q0 = model.q_guess if q0 is None else jnp.asarray(q0, dtype=float)
     if not np.all(np.isfinite(np.asarray(q0))):
         raise EquilibriumError(
-            "no starting posture: the foot cannot reach the floor pan from the generic posture; check "
-            "seat.angles, occupant lengths and the floor geometry (seat.floor_corner_x, seat.floor_depth)"
+            "no starting posture: with the femur along the pan and the torso against the seat back, "
+            "the foot cannot reach the floor pan; " + _FLOOR_KEYS
         )
     yf0 = float(model.foot_floor(q0)[1])
     if yf0 <= 0:
         raise EquilibriumError(
-            f"the starting posture puts the foot below the floor (y_f = {yf0:.4g} m); raise the hip or "
-            "change the floor geometry (seat.floor_depth)"
+            f"the starting posture puts the foot below the floor (y_f = {yf0:.4g} m); " + _FLOOR_KEYS
         )
     q = settle(model, q0) if settle_first else q0
     if not np.all(np.isfinite(np.asarray(q))):
         raise EquilibriumError(
-            "damped settling failed (the integration diverged or the foot left the floor pan); the seat "
-            "geometry may allow no seated posture" + _head_hint(model)
+            "damped settling failed: the occupant found no seated posture. " + _settling_story(model, q0)
         )
     eq = compiled_equilibrium(model, q, NEWTON_ITERATIONS)
     rep = check_equilibrium(model, eq)
     if raise_on_failure:
-        _raise_unless_ok(model, rep)
+        _raise_unless_ok(model, rep, q0)
     return rep
 
 
-def _head_hint(model: SeatOccupant) -> str:
-    if not model.has_head:
-        return ""
-    return (
-        ". With a head the torso may tip back: on the frictionless pan the paper's 110 deg seat back "
-        "holds only about 1.3 kg of head with the default foam geometry, 100-105 deg hold the default "
-        "head; try a more upright seat.angles.seat_back or a negative occupant.head.neck_angle"
-    )
-
-
-def _raise_unless_ok(model: SeatOccupant, rep: EquilibriumReport) -> None:
+def _raise_unless_ok(model: SeatOccupant, rep: EquilibriumReport, q0) -> None:
     """Raise :class:`EquilibriumError` saying what failed, unless the equilibrium converged and is
     stable and plausible."""
-    if not (np.isfinite(rep.residual) and rep.residual < RESIDUAL_TOL):
+    if not rep.converged:
         raise EquilibriumError(
-            f"the static equilibrium did not converge: residual {rep.residual:.3g} after "
-            f"{NEWTON_ITERATIONS} Newton steps (tolerance {RESIDUAL_TOL:g}); try another starting "
-            "posture or check the seat geometry" + _head_hint(model)
+            "the static equilibrium did not converge: "
+            + _newton_outcome(rep.residual, rep.tolerance, NEWTON_ITERATIONS)
+            + ". "
+            + _settling_story(model, q0)
         )
     if rep.foot_floor[1] <= 0:
         raise EquilibriumError(
-            f"the equilibrium puts the foot below the floor (y_f = {rep.foot_floor[1]:.4g} m); "
-            "check seat.floor_depth and the occupant's shin length"
+            f"the equilibrium puts the foot below the floor (y_f = {rep.foot_floor[1]:.4g} m); " + _FLOOR_KEYS
         )
+    findings = _posture_findings(model, rep.q)
     if not rep.stable:
         raise EquilibriumError(
             "the static equilibrium is unstable (reduced stiffness eigenvalues "
             f"{np.round(rep.reduced_stiffness_eigenvalues, 2).tolist()}); the seat parameters are past "
             "a fold of the equilibrium branch. Change them in smaller steps (continuation)"
-            + _head_hint(model)
+            + "".join(f"; {f}" for f in findings)
             + "\n"
             + rep.summary()
         )
@@ -327,7 +268,12 @@ def _raise_unless_ok(model: SeatOccupant, rep: EquilibriumReport) -> None:
             "occupant.head.length\n" + rep.summary()
         )
     if not rep.plausible:
-        raise EquilibriumError("the static equilibrium is implausible\n" + rep.summary())
+        raise EquilibriumError(
+            "the static equilibrium is implausible"
+            + "".join(f"; {f}" for f in findings)
+            + "\n"
+            + rep.summary()
+        )
 
 
 # --- natural frequencies -----------------------------------------------------------------------
