@@ -76,6 +76,7 @@ nav:
       - Seat occupant: model/seat.md
       - Head, seat back, body size: model/seat_extensions.md
       - Reading seat results: model/seat_results.md
+      - Seated human (ISO 5982): model/human.md
   - Configuration:
       - configuration.md
       - Reference: reference/config.md

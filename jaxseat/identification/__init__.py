@@ -4,12 +4,14 @@ from ._address import Address as Address
 from ._address import addresses as addresses
 from ._address import apply as apply
 from ._address import resolve as resolve
+from ._biodynamic_fit import fit as fit
+from ._biodynamic_fit import fit_metrics as fit_metrics
+from ._biodynamic_fit import read_targets as read_targets
 from ._driver import OptimizerSettings as OptimizerSettings
 from ._driver import Optimum as Optimum
 from ._driver import drive as drive
 from ._fit import FitResult as FitResult
 from ._fit import build_problem as build_problem
-from ._fit import fit as fit
 from ._fit import simulate as simulate
 from ._foam_id import FoamFit as FoamFit
 from ._foam_id import two_stage_fit as two_stage_fit

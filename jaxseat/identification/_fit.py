@@ -329,6 +329,26 @@ def _fitted_config(spec: RunSpec, addrs, theta, freqs, conds) -> dict:
     return cfg
 
 
+def optimum_fields(opt: Optimum, params, addrs) -> dict:
+    """The :class:`FitResult` fields that come from the optimum (host values by parameter name)."""
+    names = [a.name for a in addrs]
+    return {
+        "params": {k: float(v) for k, v in zip(names, opt.theta, strict=True)},
+        "stderr": {k: float(v) for k, v in zip(names, opt.stderr, strict=True)},
+        "init": {k: float(b.init) for k, b in zip(names, params, strict=True)},
+        "units": {a.name: a.unit for a in addrs},
+        "identifiable": {k: bool(v) for k, v in zip(names, opt.identifiable, strict=True)},
+        "loss_history": opt.loss_history,
+        "optimum": opt,
+    }
+
+
+def optimizer_settings(fit_tab: dict) -> OptimizerSettings:
+    """The optimizer settings of a resolved [fit] table."""
+    keys = ("starts", "seed", "adam_steps", "learning_rate", "lbfgs_steps", "ftol", "gtol")
+    return OptimizerSettings(**{k: fit_tab[k] for k in (*keys, "identifiability_tol")})
+
+
 def _progress_bar(total: int, enabled: bool):
     from tqdm.auto import tqdm
 
@@ -392,7 +412,7 @@ def _curves_at_starts(problem: FrfProblem, params: tuple[Bounded, ...], starts: 
     return np.asarray(x[0]), np.asarray(status[0])
 
 
-def fit(
+def fit_frf(
     config: str | Path | dict | RunSpec,
     data: dict | str | Path | None = None,
     *,
@@ -414,16 +434,7 @@ def fit(
     t0 = time.perf_counter()
     problem, params, addrs, table, freqs, conds = build_problem(spec, table)
     fit_tab = spec.fit
-    settings = OptimizerSettings(
-        starts=fit_tab["starts"],
-        seed=fit_tab["seed"],
-        adam_steps=fit_tab["adam_steps"],
-        learning_rate=fit_tab["learning_rate"],
-        lbfgs_steps=fit_tab["lbfgs_steps"],
-        ftol=fit_tab["ftol"],
-        gtol=fit_tab["gtol"],
-        identifiability_tol=fit_tab["identifiability_tol"],
-    )
+    settings = optimizer_settings(fit_tab)
     show = spec.run["progress"] if progress is None else progress
     bar, hook = _progress_bar(settings.adam_steps + settings.lbfgs_steps, show)
     try:
@@ -437,16 +448,9 @@ def fit(
     x_fit, status = opt.aux[opt.best][2]
     x_init = _curves_at_starts(problem, params, settings.starts, settings.seed)[0]
     n_failed = int(np.sum(status != 0))
-    names = [a.name for a in addrs]
     wall = time.perf_counter() - t0
     return FitResult(
-        params={k: float(v) for k, v in zip(names, opt.theta, strict=True)},
-        stderr={k: float(v) for k, v in zip(names, opt.stderr, strict=True)},
-        init={k: float(b.init) for k, b in zip(names, params, strict=True)},
-        units={a.name: a.unit for a in addrs},
-        identifiable={k: bool(v) for k, v in zip(names, opt.identifiable, strict=True)},
-        loss_history=opt.loss_history,
-        optimum=opt,
+        **optimum_fields(opt, params, addrs),
         data=table,
         fitted={"amplitude": np.abs(np.asarray(x_fit)), "phase": np.angle(np.asarray(x_fit))},
         initial={"amplitude": np.abs(np.asarray(x_init)), "phase": np.angle(np.asarray(x_init))},

@@ -1,5 +1,14 @@
 """Configuration schema and loading, labeled results, measured-data files."""
 
+from ._biodynamic_data import BIODYNAMIC_QUANTITIES as BIODYNAMIC_QUANTITIES
+from ._biodynamic_data import biodynamic_csv_comments as biodynamic_csv_comments
+from ._biodynamic_data import read_biodynamic_csv as read_biodynamic_csv
+from ._biodynamic_data import read_biodynamic_data as read_biodynamic_data
+from ._biodynamic_data import read_uff58 as read_uff58
+from ._biodynamic_data import reference_data_path as reference_data_path
+from ._biodynamic_data import validate_biodynamic_table as validate_biodynamic_table
+from ._biodynamic_data import write_biodynamic_csv as write_biodynamic_csv
+from ._biodynamic_data import write_uff58 as write_uff58
 from ._config import ConfigError as ConfigError
 from ._config import Key as Key
 from ._config import ModelSection as ModelSection

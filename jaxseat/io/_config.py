@@ -24,11 +24,13 @@ from ._methods import CONTINUATION_KEYS, HARMONIC_BALANCE_KEYS, METHODS, harmoni
 from ._schema import (
     ConfigError,
     Key,
+    check_fit_data,
     check_keys,
     nonneg,
     number,
     parse_freqs,
     positive,
+    quantity_weights,
     resolve_path,
     section,
     validate_value,
@@ -151,6 +153,8 @@ RUN_KEYS = {
 FIT_KEYS = {
     "data": Key("str", None, "path to a CSV or jaxseat NetCDF frequency-response file"),
     "parameters": Key("table", None, "name = {init, lower, upper, transform}"),
+    "targets": Key("strs", None, "biodynamic data (CSV, UFF 58) or shipped curve names, fitted together"),
+    "weights": Key("table", None, "quantity = weight of the biodynamic targets (default 1 each)"),
     "outputs": Key("strs", None, "model outputs to fit (default: all in the data)"),
     "loss": Key("str", "log", "", lambda x: x in ("log", "linear"), "log | linear"),
     "phase_weight": Key(
@@ -239,11 +243,14 @@ def fit_section(cfg: dict) -> dict:
                 out[k] = spec.default
             continue
         v = tab[k]
-        if spec.kind == "table":
+        if k == "weights":
+            out[k] = quantity_weights(v, "fit.weights")
+        elif spec.kind == "table":
             out[k] = _fit_parameters(v)
         elif spec.kind == "strs":
             if not isinstance(v, list) or not v or not all(isinstance(x, str) for x in v):
-                raise ConfigError(f"config key 'fit.{k}' must be a non-empty list of output names")
+                what = "data files or reference names" if k == "targets" else "output names"
+                raise ConfigError(f"config key 'fit.{k}' must be a non-empty list of {what}")
             out[k] = list(v)
         else:
             out[k] = validate_value(v, spec, f"fit.{k}")
@@ -382,10 +389,7 @@ def _sweep(cfg: dict, analysis: str) -> tuple[dict, dict, dict, list[float]]:
             f"got {sweep['direction']!r}"
         )
     fit = fit_section(cfg) if "fit" in cfg else {}
-    if fit and analysis != "frequency_response":
-        raise ConfigError(
-            f"config section 'fit' needs analysis.kind = 'frequency_response', got {analysis!r}"
-        )
+    check_fit_data(fit, analysis)
     if analysis == "frequency_response" and not ("freq_hz" not in sweep_tab and fit):
         if "freq_hz" not in sweep_tab:
             raise ConfigError(

@@ -295,3 +295,26 @@ def _row(key, kind, unit, default, rule, doc) -> dict[str, str]:
         "rule": rule,
         "description": doc,
     }
+
+
+def quantity_weights(v, where: str) -> dict[str, float]:
+    """A table ``quantity = weight`` (each ≥ 0), e.g. the fit's weights per biodynamic quantity."""
+    if not isinstance(v, dict) or not v:
+        raise ConfigError(f"config key '{where}' must be a table quantity = weight (>= 0)")
+    out = {q: number(w, f"{where}.{q}", "float") for q, w in v.items()}
+    bad = [q for q, w in out.items() if w < 0]
+    if bad:
+        raise ConfigError(f"config key '{where}': the weights of {bad} must be >= 0")
+    return out
+
+
+def check_fit_data(fit: dict, analysis: str) -> None:
+    """A [fit] table fits harmonic amplitudes of a frequency response (``data``) or biodynamic
+    responses (``targets``), not both."""
+    if fit and "targets" in fit and "data" in fit:
+        raise ConfigError("config keys 'fit.data' and 'fit.targets' exclude each other: fit one kind of data")
+    if fit and "targets" not in fit and analysis != "frequency_response":
+        raise ConfigError(
+            f"config section 'fit' needs analysis.kind = 'frequency_response', got {analysis!r} "
+            "(biodynamic responses are fitted from fit.targets)"
+        )

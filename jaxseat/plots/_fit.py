@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ._biodynamic_fit import plot_biodynamic_fit
 from ._common import _pyplot, _save
 
 
@@ -18,6 +19,8 @@ def _conditions(data: dict) -> list[tuple]:
 
 def plot_fit(result, path: str | Path) -> Path:
     """Write the diagnostics PNG of a :class:`~jaxseat.FitResult`; returns the path."""
+    if "quantity" in result.data:
+        return plot_biodynamic_fit(result, path)
     plt = _pyplot()
     data = result.data
     panels = sorted({(o, int(h)) for o, h in zip(data["output"], data["harmonic"], strict=True)})

@@ -1,7 +1,7 @@
 """One adapter per model: config schema, model construction, labels, fit addresses, own analyses.
 
-The foam block, the foam law alone and the seat-occupant model register themselves here; add a
-model with :func:`register_setup` (see the docs: extending jaxseat).
+The foam block, the foam law alone, the seat-occupant model and the seated human register
+themselves here; add a model with :func:`register_setup` (see the docs: extending jaxseat).
 """
 
 from ._address import Address as Address
@@ -13,6 +13,7 @@ from ._foam import FoamSetup as FoamSetup
 from ._foam import foam_from_spec as foam_from_spec
 from ._foam_block import FoamBlockSetup as FoamBlockSetup
 from ._foam_block import build_foam_blocks as build_foam_blocks
+from ._human import HumanSetup as HumanSetup
 from ._registry import get_setup as get_setup
 from ._registry import load_config as load_config
 from ._registry import register_setup as register_setup
@@ -25,3 +26,4 @@ from ._tables import schema_tables as schema_tables
 register_setup(FoamBlockSetup)
 register_setup(FoamSetup)
 register_setup(SeatSetup)
+register_setup(HumanSetup)

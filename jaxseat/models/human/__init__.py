@@ -1,0 +1,6 @@
+"""A seated person for vertical whole-body vibration: a linear tree of masses on the seat (pelvis on
+its soft tissue, viscera and upper body on the pelvis, head on the neck) and its fitted presets."""
+
+from ._model import BODIES as BODIES
+from ._model import JOINTS as JOINTS
+from ._model import SeatedHuman as SeatedHuman
