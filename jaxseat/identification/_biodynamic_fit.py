@@ -114,10 +114,11 @@ def base_model(spec: RunSpec):
     return jax.tree.map(lambda a: a[0] if eqx.is_array(a) and a.ndim else a, batch)
 
 
-def build_biodynamic_problem(spec: RunSpec, table: dict[str, np.ndarray], setters, weights: dict[str, float]):
-    """The problem and the row order of its values (indices into ``table``)."""
+def build_biodynamic_problem(
+    spec: RunSpec, base, table: dict[str, np.ndarray], setters, weights: dict[str, float]
+):
+    """The problem about the model ``base`` and the row order of its values (indices into ``table``)."""
     setup = get_setup(spec.model)
-    base = base_model(spec)
     keys = sorted({(str(q), str(a)) for q, a in zip(table["quantity"], table["axis"], strict=True)})
     freqs, mods, phases, ws, order = [], [], [], [], []
     for q, a in keys:
@@ -147,13 +148,9 @@ def fit_biodynamics(spec: RunSpec, base_dir: Path | None, progress: bool, data=N
     if unknown:
         raise ConfigError(f"config key 'fit.weights': unknown quantities {unknown}; use {list(QUANTITIES)}")
     t0 = time.perf_counter()
-    _, values = point_values(spec, model_parameters(spec))
-    base_one = setup.build(spec, {k: v[:1] for k, v in values.items()})
-    base_one = jax.tree.map(
-        lambda a: a[0] if hasattr(a, "shape") and a.ndim and a.shape[0] == 1 else a, base_one
-    )
-    params, addrs = _parameters(spec, _address_table(setup, 0, 0), base_one)
-    problem, order = build_biodynamic_problem(spec, table, [a.set_model for a in addrs], weights)
+    base = base_model(spec)
+    params, addrs = _parameters(spec, _address_table(setup, 0, 0), base)
+    problem, order = build_biodynamic_problem(spec, base, table, [a.set_model for a in addrs], weights)
     settings = optimizer_settings(fit_tab)
     bar, hook = _progress_bar(settings.adam_steps + settings.lbfgs_steps, progress)
     try:

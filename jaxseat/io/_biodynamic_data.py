@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._schema import ConfigError
+from ._schema import ConfigError, check_columns
 
 BIODYNAMIC_QUANTITIES = {
     "apparent_mass": "kg",
@@ -73,12 +73,7 @@ def _floats(values: list, key: str, where: str, lines) -> np.ndarray:
 def _validate(table, where: str, lines=None) -> dict[str, np.ndarray]:
     if not isinstance(table, dict):
         raise ConfigError(f"{where}: a biodynamic table is a dict of columns, not {type(table).__name__}")
-    unknown = [k for k in table if k not in _COLUMNS]
-    if unknown:
-        raise ConfigError(f"{where}: unknown column(s) {unknown}; the columns are {list(_COLUMNS)}")
-    missing = [k for k in _REQUIRED if k not in table]
-    if missing:
-        raise ConfigError(f"{where}: missing column(s) {missing}; every row needs {list(_REQUIRED)}")
+    check_columns(table, _COLUMNS, _REQUIRED, where)
     out: dict[str, np.ndarray] = {}
     n = None
     for k in _COLUMNS:

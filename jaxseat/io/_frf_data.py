@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._schema import ConfigError
+from ._schema import ConfigError, check_columns
 
 REQUIRED = ("freq_hz", "accel_g", "harmonic", "amplitude")
 OPTIONAL_FLOAT = ("phase", "mass", "weight")
@@ -26,12 +26,7 @@ COLUMNS = REQUIRED + OPTIONAL_FLOAT + OPTIONAL_STR
 
 def validate_table(table: dict, where: str = "fit data") -> dict[str, np.ndarray]:
     """Check and normalize a data table (dict of equal-length columns); returns numpy columns."""
-    unknown = [k for k in table if k not in COLUMNS]
-    if unknown:
-        raise ConfigError(f"{where}: unknown column(s) {unknown}; valid columns are {list(COLUMNS)}")
-    missing = [k for k in REQUIRED if k not in table]
-    if missing:
-        raise ConfigError(f"{where}: missing column(s) {missing}; a row needs {list(REQUIRED)}")
+    check_columns(table, COLUMNS, REQUIRED, where)
     out: dict[str, np.ndarray] = {}
     n = None
     for k, v in table.items():

@@ -318,3 +318,13 @@ def check_fit_data(fit: dict, analysis: str) -> None:
             f"config section 'fit' needs analysis.kind = 'frequency_response', got {analysis!r} "
             "(biodynamic responses are fitted from fit.targets)"
         )
+
+
+def check_columns(table, columns, required, where: str) -> None:
+    """Raise ConfigError naming ``where`` for a column outside ``columns`` or a missing one."""
+    unknown = [k for k in table if k not in columns]
+    if unknown:
+        raise ConfigError(f"{where}: unknown column(s) {unknown}; valid columns are {list(columns)}")
+    missing = [k for k in required if k not in table]
+    if missing:
+        raise ConfigError(f"{where}: missing column(s) {missing}; a row needs {list(required)}")
