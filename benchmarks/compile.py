@@ -39,7 +39,7 @@ import numpy as np  # noqa: E402
 
 import jaxseat  # noqa: E402
 from jaxseat.analyses import apparent_mass  # noqa: E402
-from jaxseat.engine import Harmonic, HarmonicBalanceSettings, SampledSignal, SteadyStateSettings  # noqa: E402
+from jaxseat.engine import Harmonic, HarmonicBalance, SampledSignal, SteadyStateSettings  # noqa: E402
 
 HERE = pathlib.Path(__file__).resolve().parent
 COUNTS = HERE / "compile_counts.json"
@@ -94,8 +94,8 @@ def programs(model) -> dict:
     y = model.initial_state(aux)
     drive = Harmonic(jnp.asarray(5.0), jnp.asarray(ACCEL))
     settings = SteadyStateSettings(harmonics=3)
-    hb = HarmonicBalanceSettings()
-    hb2 = HarmonicBalanceSettings(harmonics=2 * hb.harmonics, samples=2 * hb.samples)
+    hb = HarmonicBalance()
+    hb2 = HarmonicBalance(harmonics=2 * hb.harmonics, samples=2 * hb.samples)
     freqs = jnp.asarray(FREQS)
     out = {
         "vector_field": (lambda m, a, y: m.vector_field(0.1, y, drive, a), (model, aux, y)),
@@ -105,7 +105,7 @@ def programs(model) -> dict:
         ),
         "prepare": (lambda m: m.prepare(), (model,)),
         "transient_sweep": (
-            lambda m, f: jaxseat.sweep(m, ACCEL, f, settings, "up", method="transient"),
+            lambda m, f: jaxseat.sweep(m, ACCEL, f, settings, "up"),
             (model, freqs),
         ),
         "shooting": (lambda m, a: jaxseat.shooting(m, drive, settings=settings, aux=a), (model, aux)),

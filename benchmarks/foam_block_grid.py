@@ -51,7 +51,7 @@ import scipy  # noqa: E402
 from scipy.integrate import solve_ivp  # noqa: E402
 
 import jaxseat  # noqa: E402
-from jaxseat.engine import integrate, shooting  # noqa: E402
+from jaxseat.engine import SOLVERS, integrate, shooting  # noqa: E402
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 from foam_block_sweep import NumpyFoamBlock, check_rhs, harmonics_np, scipy_steady_state  # noqa: E402
@@ -82,7 +82,7 @@ def strided(n_total: int, n: int) -> np.ndarray:
 
 def make_point(settings, method):
     def point(m, a, f):
-        return jaxseat.sweep(m, a, f[None], settings, "independent", method=method)
+        return jaxseat.sweep(m, a, f[None], settings, "independent", solver=SOLVERS[method]())
 
     return jax.jit(jax.vmap(point))
 

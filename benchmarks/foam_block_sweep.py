@@ -26,7 +26,7 @@ therefore does exactly the work it would do inside a full scipy sweep, and both 
 same initial-value problem there, which makes the accuracy comparison point-by-point.
 ``--scipy-fraction 1`` runs the full scipy sweeps (pure scipy continuation, no jaxseat states).
 
-Unless ``--no-hb``, the same grid is solved again by harmonic balance (``method="harmonic_balance"``)
+Unless ``--no-hb``, the same grid is solved again by harmonic balance (``solver=HarmonicBalance()``)
 in the same process, and its throughput and ratio against scipy are printed beside the main method's,
 with its harmonic-1 amplitudes against the main method's.
 
@@ -57,6 +57,7 @@ from shooting_counts import STAGES as TSIT5_STAGES  # noqa: E402
 from shooting_counts import rhs_evaluations, sweep_counts  # noqa: E402
 
 import jaxseat  # noqa: E402
+from jaxseat.engine import SOLVERS  # noqa: E402
 
 G = 9.81  # m/s², standard gravity
 DAMPING = 10.0  # N s/m, the c used for the SDOF runs (not published; see the docs: model/foam-block)
@@ -306,7 +307,7 @@ def main(argv=None) -> int:
     # ---- jaxseat --------------------------------------------------------------------------------
     def run_jax(method):
         t0, c0 = time.perf_counter(), time.process_time()
-        out = jaxseat.sweep_grid(models, accels, freqs, st, "both", method=method)
+        out = jaxseat.sweep_grid(models, accels, freqs, st, "both", solver=SOLVERS[method]())
         jax.block_until_ready(out)
         return out, time.perf_counter() - t0, time.process_time() - c0
 

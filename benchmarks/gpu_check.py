@@ -36,6 +36,7 @@ def foam_block_run(n_mass, n_level, n_freq, rtol, atol, method="transient"):
 
     import jaxseat
     from jaxseat.analyses import build_foam_blocks
+    from jaxseat.engine import SOLVERS
 
     masses, levels, freqs = _grid(n_mass, n_level, n_freq)
     mm, ll = (a.reshape(-1) for a in np.meshgrid(masses, levels, indexing="ij"))
@@ -49,7 +50,15 @@ def foam_block_run(n_mass, n_level, n_freq, rtol, atol, method="transient"):
     }
     models = build_foam_blocks(vals, jaxseat.table1())
     settings = jaxseat.SteadyStateSettings(harmonics=2, rtol=rtol, atol=atol, transient_cycles=10.0)
-    args = (models, jnp.asarray(ll * 9.81), jnp.asarray(freqs), settings, "independent", None, method)
+    args = (
+        models,
+        jnp.asarray(ll * 9.81),
+        jnp.asarray(freqs),
+        settings,
+        "independent",
+        None,
+        SOLVERS[method](),
+    )
     t0 = time.perf_counter()
     res = jaxseat.sweep_grid(*args)  # compile + first run
     jax.block_until_ready(res.coeffs)

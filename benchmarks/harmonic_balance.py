@@ -8,7 +8,7 @@ mass × level × frequency grid (default 10 × 10 × 100 = 10⁴ points, 1.0–2
 
 - shooting, every point independent (``jit(vmap)`` over the grid, default settings);
 - harmonic balance, every point independent from the equilibrium: ``jaxseat.sweep_grid(...,
-  "independent", method="harmonic_balance")``, multi-pass (first pass ≤ 12 Newton iterations,
+  "independent", solver=HarmonicBalance())``, multi-pass (first pass ≤ 12 Newton iterations,
   then the failed points in compacted chunks: from their nearest converged neighbour at H, then
   the untrusted ones at 2H, each stage quick first and with retries only where that failed);
 - harmonic balance as up sweeps along the frequency axis (``sweep_grid(..., "up")``, one lane per
@@ -52,7 +52,7 @@ import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 
 import jaxseat  # noqa: E402
-from jaxseat.engine import HarmonicBalanceSettings, Status, shooting  # noqa: E402
+from jaxseat.engine import HarmonicBalance, Status, shooting  # noqa: E402
 
 G = 9.81
 
@@ -135,7 +135,7 @@ def foam_block(args):
         return jaxseat.FoamBlock(m, 10.0, viscoelastic=visco)
 
     st = jaxseat.SteadyStateSettings(harmonics=3)
-    hb = HarmonicBalanceSettings(harmonics=8, samples=64, floquet=args.floquet)
+    hb = HarmonicBalance(harmonics=8, samples=64, floquet=args.floquet)
     mm, aa, ff = (jnp.asarray(x.ravel()) for x in np.meshgrid(masses, levels * G, freqs, indexing="ij"))
     ml, al = (jnp.asarray(x.ravel()) for x in np.meshgrid(masses, levels * G, indexing="ij"))
     fs = jnp.asarray(freqs)
@@ -146,13 +146,11 @@ def foam_block(args):
     )
 
     def sh_point(m, a, f):
-        return jaxseat.sweep(model_fn(m), a, f[None], st, "independent", method="shooting")
+        return jaxseat.sweep(model_fn(m), a, f[None], st, "independent", solver=jaxseat.Shooting())
 
     def hb_grid(direction):
         def run(m, a):
-            out = jaxseat.sweep_grid(
-                jax.vmap(model_fn)(m), a, fs, st, direction, method="harmonic_balance", hb=hb
-            )
+            out = jaxseat.sweep_grid(jax.vmap(model_fn)(m), a, fs, st, direction, solver=hb)
             return jax.tree.map(lambda x: x.reshape((-1,) + x.shape[3:]), out)  # one row per point
 
         return run
@@ -209,7 +207,7 @@ def seat(args):
         freqs = np.linspace(2.0, 16.0, args.seat_freqs)
     fs = jnp.asarray(freqs)
     st = jaxseat.SteadyStateSettings(harmonics=3)
-    hb = HarmonicBalanceSettings(harmonics=8, samples=args.seat_samples, floquet=args.floquet)
+    hb = HarmonicBalance(harmonics=8, samples=args.seat_samples, floquet=args.floquet)
     mdl = jaxseat.SeatOccupant(q_guess=rep.q)
     n = 3 * fs.shape[0]
     print(
@@ -220,16 +218,16 @@ def seat(args):
     models = jax.tree.map(lambda x: jnp.stack([x] * 3) if eqx.is_array(x) else x, mdl)
 
     def grid(a):  # the three levels as one independent grid (multi-pass, compacted)
-        out = jaxseat.sweep_grid(models, a, fs, st, "independent", method="harmonic_balance", hb=hb)
+        out = jaxseat.sweep_grid(models, a, fs, st, "independent", solver=hb)
         return jax.tree.map(lambda x: x[:, 0], out)
 
-    for name, method in (("HB", "harmonic_balance"), ("HB independent", None), ("transient", "transient")):
+    for name, solver in (("HB", hb), ("HB independent", None), ("transient", jaxseat.Transient())):
 
-        def fn(a, method=method):
-            out = jaxseat.sweep(mdl, a, fs, st, "up", method=method, hb=hb)
+        def fn(a, solver=solver):
+            out = jaxseat.sweep(mdl, a, fs, st, "up", solver=solver)
             return jax.tree.map(lambda x: x[0], out)  # drop the direction axis
 
-        o, t, t_first = timed(jax.jit(grid if method is None else jax.vmap(fn)), levels)
+        o, t, t_first = timed(jax.jit(grid if solver is None else jax.vmap(fn)), levels)
         out[name] = (o, t)
         print(f"  {name}: {t:.1f} s = {n / t:.2f} steady states/s (first call {t_first:.1f} s)")
         print(f"    {reasons(o)}")

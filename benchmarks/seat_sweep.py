@@ -65,6 +65,7 @@ import scipy  # noqa: E402
 from scipy.integrate import solve_ivp  # noqa: E402
 
 import jaxseat  # noqa: E402
+from jaxseat.engine import SOLVERS  # noqa: E402
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tests"))
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
@@ -165,7 +166,9 @@ def check_rhs(model, aux, ns: NumpySeat, rng, n: int = 8) -> float:
 
 def level_sweeps(st, method):
     """jit of all levels as one vmapped batch of upward continuation sweeps (traced afresh)."""
-    return jax.jit(lambda m, a, f: jax.vmap(lambda aa: jaxseat.sweep(m, aa, f, st, "up", method=method))(a))
+    return jax.jit(
+        lambda m, a, f: jax.vmap(lambda aa: jaxseat.sweep(m, aa, f, st, "up", solver=SOLVERS[method]()))(a)
+    )
 
 
 def tangent_steps(model, accels, freqs, st):

@@ -16,7 +16,7 @@ evaluation).
 
 The engine's ``SteadyState``, which sweeps return, keeps ``steps`` but has no field for
 ``tangent_steps``. :func:`point_counts` and :func:`sweep_counts` therefore solve the same orbits
-as ``jaxseat.sweep(..., method="shooting")`` (an independent point; continuation sweeps) with the
+as ``jaxseat.sweep(..., solver=jaxseat.Shooting())`` (an independent point; continuation sweeps) with the
 public :func:`jaxseat.shooting`, which returns the whole :class:`~jaxseat.PeriodicOrbit`.
 The benchmarks use them only in a separate, untimed counting pass and print at how many points its
 ``steps`` equal the timed run's: a change of the sweep's shooting plan shows up there. Being another
@@ -45,7 +45,7 @@ def _counts(orbit) -> dict:
 
 def point_counts(model, accel, freq, settings: jaxseat.SteadyStateSettings) -> dict:
     """Step counts of the orbit ``jaxseat.sweep(model, accel, [freq], settings, "independent",
-    method="shooting")`` solves: from equilibrium, no warm-up, one retry after
+    solver=jaxseat.Shooting())`` solves: from equilibrium, no warm-up, one retry after
     ``ceil(transient_cycles)`` periods. Returns {"steps", "tangent_steps"} (vmappable)."""
     aux = model.prepare()
     orbit = jaxseat.shooting(
@@ -62,7 +62,7 @@ def point_counts(model, accel, freq, settings: jaxseat.SteadyStateSettings) -> d
 
 def _one_way_counts(model, accel, freqs, settings: jaxseat.SteadyStateSettings) -> dict:
     """Step counts (per frequency, in the order of ``freqs``) of one shooting continuation sweep
-    as ``jaxseat.sweep(..., method="shooting")`` runs it: each orbit starts from the previous one
+    as ``jaxseat.sweep(..., solver=jaxseat.Shooting())`` runs it: each orbit starts from the previous one
     and its Broyden iteration from the previous monodromy; a failed point restarts the next from
     equilibrium with the last good monodromy."""
     aux = model.prepare()
@@ -91,7 +91,7 @@ def _one_way_counts(model, accel, freqs, settings: jaxseat.SteadyStateSettings) 
 
 def sweep_counts(model, accel, freqs, settings: jaxseat.SteadyStateSettings, direction: str = "up") -> dict:
     """Step counts of the shooting continuation sweeps of ``jaxseat.sweep(model, accel, freqs,
-    settings, direction, method="shooting")`` (``direction`` "up", "down" or "both").
+    settings, direction, solver=jaxseat.Shooting())`` (``direction`` "up", "down" or "both").
 
     Returns {"steps", "tangent_steps"}, each with dims (direction, freq) as the sweep's leaves,
     the frequency axis in the order of ``freqs`` (vmappable)."""

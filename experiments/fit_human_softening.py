@@ -25,7 +25,7 @@ import jax.numpy as jnp
 import numpy as np
 from scipy.optimize import least_squares
 
-from jaxseat.engine import HarmonicBalanceSettings, SteadyStateSettings, sweep_grid
+from jaxseat.engine import HarmonicBalance, SteadyStateSettings, sweep_grid
 from jaxseat.models.human import SOFTENING_PRESET, SeatedHuman
 
 jax.config.update("jax_enable_x64", True)
@@ -33,7 +33,7 @@ jax.config.update("jax_enable_x64", True)
 RMS = np.array([0.25, 0.5, 1.0, 2.0])  # m/s^2
 TARGET_HZ = 6.0 * (4.0 / 6.0) ** (np.log(RMS / 0.25) / np.log(8.0))
 FREQS = np.round(np.arange(2.5, 8.0001, 0.05), 10)
-HB = HarmonicBalanceSettings(harmonics=4, samples=16, floquet="none", refine=False)
+HB = HarmonicBalance(harmonics=4, samples=16, floquet="none", refine=False)
 
 
 @jax.jit
@@ -45,7 +45,7 @@ def normalized_apparent_mass(gain, length, exponent):
     models = jax.tree.map(lambda x: jnp.broadcast_to(x, (4, *x.shape)) if eqx.is_array(x) else x, h)
     accel = jnp.asarray(RMS * np.sqrt(2.0))
     ss = sweep_grid(models, accel, jnp.asarray(FREQS), SteadyStateSettings(harmonics=1), "up",
-                    method="harmonic_balance", hb=HB)  # fmt: skip
+                    solver=HB)  # fmt: skip
     return jnp.abs(ss.coeffs[:, 0, :, 0, 1]) / accel[:, None] / h.total_mass, ss.status
 
 

@@ -17,12 +17,15 @@ from .engine import Branch as Branch
 from .engine import ContinuationSettings as ContinuationSettings
 from .engine import G as G
 from .engine import Harmonic as Harmonic
-from .engine import HarmonicBalanceSettings as HarmonicBalanceSettings
+from .engine import HarmonicBalance as HarmonicBalance
 from .engine import PeriodicOrbit as PeriodicOrbit
+from .engine import Shooting as Shooting
 from .engine import Status as Status
 from .engine import SteadyState as SteadyState
 from .engine import SteadyStateModel as SteadyStateModel
 from .engine import SteadyStateSettings as SteadyStateSettings
+from .engine import SteadyStateSolver as SteadyStateSolver
+from .engine import Transient as Transient
 from .engine import branch_events as branch_events
 from .engine import continuation as continuation
 from .engine import enable_compile_cache as enable_compile_cache

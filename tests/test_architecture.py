@@ -190,6 +190,49 @@ def test_no_model_name_branches_outside_the_setups():
     assert not bad, "model-name branches outside jaxseat/setups: " + ", ".join(bad)
 
 
+METHOD_NAMES = {"transient", "shooting", "harmonic_balance"}
+CONFIG_LAYER = ("io", "setups", "cli")  # where a sweep.method string becomes a solver object
+
+
+def _method_string_tests(tree: ast.AST) -> list[int]:
+    """Lines comparing with a method name, or passing one as ``method=`` (an analysis ``kind``
+    may be called "transient": a time response, not a solver)."""
+    hits = []
+    for node in ast.walk(tree):
+        operands = [node.left, *node.comparators] if isinstance(node, ast.Compare) else []
+        if any(getattr(o, "id", getattr(o, "attr", None)) == "kind" for o in operands):
+            continue
+        if isinstance(node, ast.Compare):
+            consts = [node.left, *node.comparators]
+            consts += [
+                e for c in node.comparators if isinstance(c, ast.Tuple | ast.Set | ast.List) for e in c.elts
+            ]
+            if any(isinstance(c, ast.Constant) and c.value in METHOD_NAMES for c in consts):
+                hits.append(node.lineno)
+        if isinstance(node, ast.keyword) and node.arg in ("method", "hb"):
+            if not (isinstance(node.value, ast.Constant) and node.value.value not in METHOD_NAMES):
+                hits.append(node.value.lineno)
+    return hits
+
+
+def test_no_method_strings_below_the_config_layer():
+    """Solvers are objects (``Transient``, ``Shooting``, ``HarmonicBalance``): below the config
+    layer no code tests a method name or passes ``method=`` / ``hb=`` to pick one."""
+    bad = [
+        f"{p.relative_to(ROOT)}:{line}"
+        for p in PKG.rglob("*.py")
+        if p.relative_to(PKG).parts[0] not in CONFIG_LAYER
+        for line in _method_string_tests(ast.parse(p.read_text()))
+    ]
+    assert not bad, "method-string tests below the config layer: " + ", ".join(bad)
+
+
+def test_the_method_string_detector_finds_one():
+    src = 'if spec.method in ("shooting", "x"):\n    pass\n'
+    src += 'sweep(m, method=spec.method)\nsel(f, method="nearest")\nif kind == "transient": pass\n'
+    assert _method_string_tests(ast.parse(src)) == [1, 3]
+
+
 def test_modules_hold_one_concept():
     big = {
         str(p.relative_to(ROOT)): n

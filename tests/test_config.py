@@ -136,8 +136,9 @@ def test_every_example_config_validates(path):
 
 
 def test_harmonic_balance_table_reaches_the_settings():
-    """Every [harmonic_balance] key is validated and arrives in HarmonicBalanceSettings."""
-    from jaxseat.analyses import harmonic_balance_settings
+    """Every [harmonic_balance] key is validated and arrives in the HarmonicBalance solver; each
+    sweep.method gives its solver object."""
+    from jaxseat.analyses import steady_solver
 
     table = {
         "harmonics": 12,
@@ -156,10 +157,12 @@ def test_harmonic_balance_table_reaches_the_settings():
     }
     cfg = with_("sweep.method", "harmonic_balance")
     cfg["harmonic_balance"] = table
-    hb = harmonic_balance_settings(load_config(cfg))
-    assert {k: getattr(hb, k) for k in table} == table
-    default = harmonic_balance_settings(load_config(with_("sweep.method", "harmonic_balance")))
-    assert default == jaxseat.engine.HarmonicBalanceSettings()
+    hb = steady_solver(load_config(cfg))
+    assert isinstance(hb, jaxseat.HarmonicBalance) and {k: getattr(hb, k) for k in table} == table
+    default = steady_solver(load_config(with_("sweep.method", "harmonic_balance")))
+    assert default == jaxseat.HarmonicBalance()
+    assert steady_solver(load_config(with_("sweep.method", "shooting"))) == jaxseat.Shooting()
+    assert steady_solver(load_config(with_("sweep.method", "transient"))) == jaxseat.Transient()
 
 
 @pytest.mark.parametrize(

@@ -106,7 +106,7 @@ def _hb_amp(c, floquet="none"):
     the multipliers are diagnostics outside the derivative, so "none" only saves time)."""
     drive = jaxseat.Harmonic(jnp.asarray(3.0), jnp.asarray(0.05 * 9.81))
     settings = jaxseat.SteadyStateSettings(harmonics=2, rtol=1e-10, atol=1e-12)
-    hb = jaxseat.HarmonicBalanceSettings(floquet=floquet)
+    hb = jaxseat.HarmonicBalance(floquet=floquet)
     block = jaxseat.FoamBlock(2.5, c)
     return jnp.abs(jaxseat.harmonic_balance(block, drive, settings=settings, hb=hb).coeffs[0, 1])
 
@@ -144,7 +144,9 @@ def test_readme_library_example_runs_as_written(capsys):
     block = text.split("```python", 1)[1].split("```", 1)[0]
     exec(compile(block, "README.md", "exec"), {})
     lines = [ln for ln in capsys.readouterr().out.strip().splitlines() if ln.strip()]
-    nums = [[float(x) for x in re.findall(r"-?\d+\.\d+(?:e-?\d+)?", ln)] for ln in lines[-3:]]
+    nums = [[float(x) for x in re.findall(r"-?\d+\.\d+(?:e-?\d+)?", ln)] for ln in lines[-4:]]
+    hb_up = nums.pop(0)  # the up sweep by the HarmonicBalance solver, as the transient run's
+    assert hb_up == pytest.approx([5.181e-04, 7.322e-04, 5.014e-04], rel=2e-4)
     assert nums[0][0] == pytest.approx(0.101, abs=5e-4)  # d eps0 / dm
     assert nums[1][0] == pytest.approx(1.756, abs=5e-4)  # d f_n / dm
     assert len(nums[2]) == 2 and nums[2][0] == pytest.approx(nums[2][1], rel=1e-10)  # grad = jacfwd

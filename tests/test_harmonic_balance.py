@@ -19,7 +19,7 @@ from jaxseat.engine import (
     STATUS_NONFINITE,
     STATUS_OK,
     ContinuationSettings,
-    HarmonicBalanceSettings,
+    HarmonicBalance,
     branch_events,
     harmonic_balance,
     hb_continuation,
@@ -50,7 +50,7 @@ def test_small_amplitude_matches_the_closed_form_linear_response():
     m, c, a = 2.5, 10.0, 1e-4 * G
     freqs = np.array([1.5, 2.5, 3.3, 4.0, 7.0])
     st = jaxseat.SteadyStateSettings(harmonics=1, rtol=1e-10, atol=1e-13)
-    hb = HarmonicBalanceSettings(harmonics=4, samples=32, floquet="none", verify=False)
+    hb = HarmonicBalance(harmonics=4, samples=32, floquet="none", verify=False)
     for visco in (False, True):
         model = jaxseat.FoamBlock(m, c, viscoelastic=visco)
         out = _block_batch(visco, hb, st)(jnp.full(5, m), jnp.full(5, a), jnp.asarray(freqs))
@@ -86,7 +86,7 @@ def test_harmonic_one_matches_shooting(visco, mass, level_g, freqs, h, n):
     without), period_defect small, Floquet multipliers of the monodromy equal shooting's. The
     lift-off points start from the shooting orbit's projection (several orbits coexist there)."""
     st = jaxseat.SteadyStateSettings(**TIGHT)
-    hb = HarmonicBalanceSettings(harmonics=h, samples=n)
+    hb = HarmonicBalance(harmonics=h, samples=n)
     model = jaxseat.FoamBlock(mass, 10.0, viscoelastic=visco)
     accel = jnp.asarray(level_g * G)
     fs = jnp.asarray(freqs)
@@ -126,7 +126,7 @@ def test_hill_multipliers_agree_with_the_monodromy():
     st = jaxseat.SteadyStateSettings(**TIGHT)
     res = {}
     for fl in ("monodromy", "hill"):
-        hb = HarmonicBalanceSettings(harmonics=10, samples=64, floquet=fl)
+        hb = HarmonicBalance(harmonics=10, samples=64, floquet=fl)
         res[fl] = jax.jit(lambda hb=hb: harmonic_balance(model, drive, st, hb))()
     assert abs(float(res["hill"].floquet_max) - float(res["monodromy"].floquet_max)) < 1e-6
     assert bool(res["hill"].stable) and float(res["hill"].period_defect) < 1e-6
@@ -145,7 +145,7 @@ def test_implicit_derivatives_forward_and_reverse_match_finite_differences():
     (through ``lax.while_loop``: only possible because Newton runs on stop-gradient copies) agree
     with central differences within 1e-6 relative (measured ~1e-9)."""
     st = jaxseat.SteadyStateSettings(harmonics=2, rtol=1e-10, atol=1e-13)
-    hb = HarmonicBalanceSettings(harmonics=8, samples=64, floquet="none", verify=False, tol=1e-12)
+    hb = HarmonicBalance(harmonics=8, samples=64, floquet="none", verify=False, tol=1e-12)
     x0 = jnp.asarray([12.0, 3.2])
 
     def fn(x):
@@ -163,21 +163,19 @@ def test_implicit_derivatives_forward_and_reverse_match_finite_differences():
 
 def test_bad_settings_raise_clear_errors():
     with pytest.raises(ValueError, match="harmonic_balance.samples"):
-        HarmonicBalanceSettings(harmonics=8, samples=16)
+        HarmonicBalance(harmonics=8, samples=16)
     with pytest.raises(ValueError, match="harmonic_balance.harmonics"):
-        HarmonicBalanceSettings(harmonics=0)
+        HarmonicBalance(harmonics=0)
     with pytest.raises(ValueError, match="harmonic_balance.floquet"):
-        HarmonicBalanceSettings(floquet="bogus")
+        HarmonicBalance(floquet="bogus")
     with pytest.raises(ValueError, match="harmonic_balance.tol"):
-        HarmonicBalanceSettings(tol=0.0)
+        HarmonicBalance(tol=0.0)
     with pytest.raises(ValueError, match="harmonic_balance.max_iterations"):
-        HarmonicBalanceSettings(max_iterations=0)
+        HarmonicBalance(max_iterations=0)
     model = jaxseat.FoamBlock(2.5)
     drive = jaxseat.Harmonic(jnp.asarray(3.0), jnp.asarray(0.1))
     with pytest.raises(ValueError, match="raise harmonic_balance.harmonics"):
-        harmonic_balance(
-            model, drive, jaxseat.SteadyStateSettings(harmonics=5), HarmonicBalanceSettings(harmonics=3)
-        )
+        harmonic_balance(model, drive, jaxseat.SteadyStateSettings(harmonics=5), HarmonicBalance(harmonics=3))
 
 
 def test_non_converging_points_are_flagged_and_the_batch_returns():
@@ -185,7 +183,7 @@ def test_non_converging_points_are_flagged_and_the_batch_returns():
     the homotopy off and few iterations (flagged STATUS_HB_NOT_CONVERGED), and a mass the foam
     cannot carry (no equilibrium: STATUS_NONFINITE); the good point is unaffected."""
     st = jaxseat.SteadyStateSettings(harmonics=2)
-    hb = HarmonicBalanceSettings(harmonics=8, samples=64, max_iterations=8, homotopy=0, floquet="none")
+    hb = HarmonicBalance(harmonics=8, samples=64, max_iterations=8, homotopy=0, floquet="none")
     out = _block_batch(False, hb, st)(
         jnp.asarray([2.5, 2.5, 500.0]), jnp.asarray([0.05, 0.2, 0.05]) * G, jnp.asarray([5.0, 3.0, 5.0])
     )
@@ -205,15 +203,15 @@ def test_sweeps_in_every_direction_match_shooting_through_the_hysteresis():
     freqs = jnp.round(jnp.arange(2.6, 3.41, 0.05), 10)
     model = jaxseat.FoamBlock(2.5, 10.0)
     st = jaxseat.SteadyStateSettings(harmonics=2, rtol=1e-10, atol=1e-12)
-    hb = HarmonicBalanceSettings(harmonics=10, samples=64)
+    hb = HarmonicBalance(harmonics=10, samples=64)
     accel = jnp.asarray(0.2 * G)
     run = jax.jit(
-        lambda d: jaxseat.sweep(model, accel, freqs, st, d, method="harmonic_balance", hb=hb),
+        lambda d: jaxseat.sweep(model, accel, freqs, st, d, solver=hb),
         static_argnums=0,
     )
     both = run("both")
     ind = run("independent")
-    sh = jax.jit(lambda: jaxseat.sweep(model, accel, freqs, st, "both", method="shooting"))()
+    sh = jax.jit(lambda: jaxseat.sweep(model, accel, freqs, st, "both", solver=jaxseat.Shooting()))()
     a, b = np.abs(np.asarray(both.coeffs[:, :, 0, 1])), np.abs(np.asarray(sh.coeffs[:, :, 0, 1]))
     assert bool(both.converged.all()) and bool((np.asarray(both.floquet_max) <= 1 + 1e-9).all())
     assert np.max(np.abs(a - b) / b) < 1e-4
@@ -242,7 +240,7 @@ def test_continuation_finds_the_folds_of_fig_8c():
     continuation's 3.0962 and 3.2628 Hz (measured 2e-5); unstable exactly between them."""
     model = jaxseat.FoamBlock(2.5, 10.0)
     st = jaxseat.SteadyStateSettings(harmonics=2, rtol=1e-9, atol=1e-11)
-    hb = HarmonicBalanceSettings(harmonics=8, samples=64)
+    hb = HarmonicBalance(harmonics=8, samples=64)
     br = jax.jit(
         lambda: hb_continuation(model, jnp.asarray(0.2 * G), 2.0, 4.5, st, ContinuationSettings(), hb)
     )()
@@ -265,9 +263,9 @@ F32_SCRIPT = textwrap.dedent(
     """
     import json, jax, jax.numpy as jnp, numpy as np
     import jaxseat
-    from jaxseat.engine._harmonic_balance import HarmonicBalanceSettings, harmonic_balance
+    from jaxseat.engine._harmonic_balance import HarmonicBalance, harmonic_balance
     st = jaxseat.SteadyStateSettings(harmonics=2, rtol=1e-5, atol=1e-8)
-    hb = HarmonicBalanceSettings(harmonics=8, samples=64, tol=1e-3, floquet="none", verify=False)
+    hb = HarmonicBalance(harmonics=8, samples=64, tol=1e-3, floquet="none", verify=False)
     def one(v, f):
         model = jaxseat.FoamBlock(2.5, 10.0, viscoelastic=v)
         return harmonic_balance(model, jaxseat.Harmonic(f, jnp.asarray(0.1 * 9.81)), st, hb)
@@ -294,7 +292,7 @@ def test_float32_close_to_float64():
     r32 = json.loads(res.stdout.strip().splitlines()[-1])
     assert r32["dtype"] == "complex64" and r32["status"] == [0, 0, 0, 0]
     st = jaxseat.SteadyStateSettings(harmonics=2, rtol=1e-10, atol=1e-13)
-    hb = HarmonicBalanceSettings(harmonics=8, samples=64, floquet="none", verify=False)
+    hb = HarmonicBalance(harmonics=8, samples=64, floquet="none", verify=False)
 
     def one(v, f):
         model = jaxseat.FoamBlock(2.5, 10.0, viscoelastic=v)
@@ -406,7 +404,7 @@ def test_seat_matches_shooting():
     (85), which must agree with each other to 1e-8; period_defect small."""
     rep = jaxseat.seat_equilibrium(jaxseat.SeatOccupant())
     st = jaxseat.SteadyStateSettings(harmonics=2, rtol=1e-10, atol=1e-12)
-    hb = HarmonicBalanceSettings(harmonics=8, samples=64)
+    hb = HarmonicBalance(harmonics=8, samples=64)
     accel = jnp.asarray(0.02 * G)
     fs = jnp.asarray([3.0, 4.0, 5.0])
     model = jaxseat.SeatOccupant(q_guess=rep.q)

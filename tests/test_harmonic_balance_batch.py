@@ -16,7 +16,7 @@ import jaxseat
 from jaxseat.engine import (
     STATUS_HB_UNVERIFIED,
     STATUS_OK,
-    HarmonicBalanceSettings,
+    HarmonicBalance,
     harmonic_balance,
     shooting,
 )
@@ -62,15 +62,13 @@ def test_truncated_orbit_is_flagged_and_the_independent_sweep_refines_it():
     model = jaxseat.FoamBlock(2.5, 10.0)
     st = jaxseat.SteadyStateSettings(harmonics=2)
     accel = jnp.asarray(0.2 * G)
-    hb = HarmonicBalanceSettings(floquet="none")
+    hb = HarmonicBalance(floquet="none")
     one = jax.jit(harmonic_balance, static_argnums=(2, 3))(model, jaxseat.Harmonic(0.5, accel), st, hb)
     assert int(one.status) == STATUS_HB_UNVERIFIED and bool(one.converged)
     assert float(one.period_defect) > hb.defect_tol
     assert not bool(one.to_steady_state().converged)
     freqs = jnp.asarray([0.5, 3.0, 5.0])
-    out = jax.jit(
-        lambda: jaxseat.sweep(model, accel, freqs, st, "independent", method="harmonic_balance", hb=hb)
-    )()
+    out = jax.jit(lambda: jaxseat.sweep(model, accel, freqs, st, "independent", solver=hb))()
     tight = jaxseat.SteadyStateSettings(harmonics=2, rtol=1e-12, atol=1e-14)
     ref = jax.jit(jax.vmap(lambda f: shooting(model, jaxseat.Harmonic(f, accel), settings=tight)))(freqs)
     assert np.asarray(out.status).tolist() == [[STATUS_OK] * 3]
@@ -110,7 +108,7 @@ def test_traced_budgets_give_the_results_of_the_static_settings():
     there the two budgets differ."""
     model = jaxseat.FoamBlock(2.5, 10.0)
     st = jaxseat.SteadyStateSettings(harmonics=2)
-    hb = HarmonicBalanceSettings(harmonics=4, samples=16, floquet="none", verify=False)
+    hb = HarmonicBalance(harmonics=4, samples=16, floquet="none", verify=False)
     quick_hb = dataclasses.replace(hb, max_iterations=12, retry=False, homotopy=0)
     accel = jnp.asarray(0.2 * G)
     freqs = jnp.asarray([1.0, 3.0, 5.0])
@@ -147,16 +145,10 @@ def test_continuation_grid_equals_one_sweep_per_model():
     masses, levels = jnp.asarray([2.5, 1.83]), jnp.asarray([0.2, 0.1]) * G
     models = jax.vmap(lambda m: jaxseat.FoamBlock(m, 10.0))(masses)
     st = jaxseat.SteadyStateSettings(harmonics=2)
-    hb = HarmonicBalanceSettings(harmonics=4, samples=32, floquet="none")
-    grid = jax.jit(
-        lambda: jaxseat.sweep_grid(models, levels, freqs, st, "both", method="harmonic_balance", hb=hb)
-    )()
+    hb = HarmonicBalance(harmonics=4, samples=32, floquet="none")
+    grid = jax.jit(lambda: jaxseat.sweep_grid(models, levels, freqs, st, "both", solver=hb))()
     assert set(np.asarray(grid.harmonics_used).ravel()) == {4, 8}  # the 2H stage ran
-    run = jax.jit(
-        lambda m, a: jaxseat.sweep(
-            jaxseat.FoamBlock(m, 10.0), a, freqs, st, "both", method="harmonic_balance", hb=hb
-        )
-    )
+    run = jax.jit(lambda m, a: jaxseat.sweep(jaxseat.FoamBlock(m, 10.0), a, freqs, st, "both", solver=hb))
     for i in range(2):
         one = run(masses[i], levels[i])
         np.testing.assert_array_equal(np.asarray(grid.status[i]), np.asarray(one.status))

@@ -12,7 +12,7 @@ import pytest
 import jaxseat
 from jaxseat.engine import (
     BalanceForm,
-    HarmonicBalanceSettings,
+    HarmonicBalance,
     SteadyStateModel,
     balance_problem,
     harmonic_balance,
@@ -105,7 +105,7 @@ def test_seat_lift_off_orbits_converge_and_match_the_transient_method():
     fs = jnp.asarray([7.0, 8.0])
     out = {}
     for h in (8, 16):
-        hb = HarmonicBalanceSettings(harmonics=h, samples=8 * h, retry=False, homotopy=0, floquet="none")
+        hb = HarmonicBalance(harmonics=h, samples=8 * h, retry=False, homotopy=0, floquet="none")
         o = jax.jit(jax.vmap(lambda f, hb=hb: harmonic_balance(model, jaxseat.Harmonic(f, accel), st, hb)))(
             fs
         )

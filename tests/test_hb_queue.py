@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import jaxseat
-from jaxseat.engine import HarmonicBalanceSettings, _hb_sweep
+from jaxseat.engine import HarmonicBalance, _hb_sweep
 from jaxseat.engine._harmonic_balance import equilibrium_coeffs, newton, structure_of
 from jaxseat.engine._hb_form import balance_problem
 from jaxseat.engine._hb_linalg import basis
@@ -28,7 +28,7 @@ def test_queue_gives_the_iterates_and_iteration_counts_of_plain_newton():
     accels = jnp.asarray([0.15, 0.1]) * G
     freqs = jnp.linspace(2.0, 4.0, 5)
     st = jaxseat.SteadyStateSettings(harmonics=2)
-    hb = HarmonicBalanceSettings(harmonics=4, samples=16, max_iterations=6, floquet="none")
+    hb = HarmonicBalance(harmonics=4, samples=16, max_iterations=6, floquet="none")
 
     def prep(model):
         form, aux_b = balance_problem(model, model.prepare())
@@ -70,12 +70,12 @@ def test_queued_first_pass_gives_the_grid_of_the_batched_one(monkeypatch):
     accels = jnp.asarray([0.15, 0.1, 0.05]) * G
     freqs = jnp.linspace(2.0, 4.0, 5)
     st = jaxseat.SteadyStateSettings(harmonics=2)
-    hb = HarmonicBalanceSettings(harmonics=4, samples=16, floquet="none", first_pass_iterations=6)
+    hb = HarmonicBalance(harmonics=4, samples=16, floquet="none", first_pass_iterations=6)
 
     def grid():
-        return jax.jit(
-            lambda m, a: jaxseat.sweep_grid(m, a, freqs, st, "independent", method="harmonic_balance", hb=hb)
-        )(models, accels)
+        return jax.jit(lambda m, a: jaxseat.sweep_grid(m, a, freqs, st, "independent", solver=hb))(
+            models, accels
+        )
 
     assert not _hb_sweep._batched(3, 5)
     plain = grid()

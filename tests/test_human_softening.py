@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import jaxseat
-from jaxseat.engine import HarmonicBalanceSettings, SteadyStateSettings, sweep
+from jaxseat.engine import HarmonicBalance, SteadyStateSettings, sweep
 from jaxseat.io import ConfigError
 from jaxseat.models.human import SOFT_JOINTS, SOFTENING_PRESET, SeatedHuman, quasi_static_force
 
@@ -60,8 +60,8 @@ def test_at_vanishing_amplitude_it_is_the_linear_model_with_the_small_amplitude_
     assert float(lin.stiffness[0]) > 2.0 * float(LINEAR.stiffness[0])
     accel = 1e-5  # m/s^2 peak: joint deflections ~1e-9 m against a softening length of 2e-5 m
     # no period check: at 1e-9 m the orbit is below the integrator's absolute tolerance
-    hb = HarmonicBalanceSettings(harmonics=4, samples=16, floquet="none", refine=False, verify=False)
-    ss = sweep(SOFT, accel, f, SteadyStateSettings(harmonics=1), "up", method="harmonic_balance", hb=hb)
+    hb = HarmonicBalance(harmonics=4, samples=16, floquet="none", refine=False, verify=False)
+    ss = sweep(SOFT, accel, f, SteadyStateSettings(harmonics=1), "up", solver=hb)
     assert np.all(np.asarray(ss.status) == 0)
     force = np.asarray(ss.coeffs[0, :, 0, 1])  # harmonic 1 of force_z
     np.testing.assert_allclose(np.abs(force) / accel, np.abs(r_lin["apparent_mass"]), rtol=1e-6)

@@ -143,7 +143,7 @@ def test_shooting_sweeps_jump_where_transient_sweeps_do():
     model = jaxseat.FoamBlock(2.5, 10.0)
     st = jaxseat.SteadyStateSettings(harmonics=2, rtol=1e-9, atol=1e-11, tol=1e-6, max_windows=40)
     accel = jnp.asarray(0.2 * 9.81)
-    sh = jax.jit(lambda: jaxseat.sweep(model, accel, freqs, st, "both", method="shooting"))()
+    sh = jax.jit(lambda: jaxseat.sweep(model, accel, freqs, st, "both", solver=jaxseat.Shooting()))()
     tr = jax.jit(lambda: jaxseat.sweep(model, accel, freqs, st, "both"))()
     a, b = np.abs(np.asarray(sh.coeffs[:, :, 0, 1])), np.abs(np.asarray(tr.coeffs[:, :, 0, 1]))
     assert bool(sh.converged.all()) and bool((np.asarray(sh.floquet_max) <= 1 + 1e-9).all())

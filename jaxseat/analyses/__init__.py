@@ -32,5 +32,5 @@ from ._seated_body import human_on_seat as human_on_seat
 from ._seated_body import on_seat as on_seat
 from ._seated_body import seat_load as seat_load
 from ._settings import continuation_settings as continuation_settings
-from ._settings import harmonic_balance_settings as harmonic_balance_settings
 from ._settings import steady_settings as steady_settings
+from ._settings import steady_solver as steady_solver

@@ -20,28 +20,20 @@ import jax
 import numpy as np
 import xarray as xr
 
-from ..engine._continuation import Branch, ContinuationSettings, branch_events, continuation
-from ..engine._harmonic_balance import HarmonicBalanceSettings
-from ..engine._hb_continuation import hb_continuation
+from ..engine import Branch, ContinuationSettings, SteadyStateSettings, SteadyStateSolver, branch_events
 from ..engine._results import flag_meanings
-from ..engine._steady_state import SteadyStateSettings
 from ..io._config import RunSpec
 from ..io._results import coords_for, unflatten, variable
 from ..setups._base import Setup
 from ._chunks import run_chunks
-from ._settings import continuation_settings, harmonic_balance_settings, steady_settings
+from ._settings import continuation_settings, steady_settings, steady_solver
 
 
 @eqx.filter_jit
-def continuation_grid(models, accels, f_start: float, f_end: float, settings, cont, hb=None) -> Branch:
-    """``continuation`` (shooting) or, with harmonic-balance settings ``hb``,
-    ``hb_continuation``, vmapped over a batch of models (leading axis) and
-    levels (m/s²)."""
-    if hb is not None:
-        return jax.vmap(lambda m, a: hb_continuation(m, a, f_start, f_end, settings, cont, hb))(
-            models, accels
-        )
-    return jax.vmap(lambda m, a: continuation(m, a, f_start, f_end, settings, cont))(models, accels)
+def continuation_grid(models, accels, f_start: float, f_end: float, settings, cont, solver) -> Branch:
+    """``solver.branch`` (``Shooting`` or ``HarmonicBalance``) vmapped over a batch of models
+    (leading axis) and levels (m/s²)."""
+    return jax.vmap(lambda m, a: solver.branch(m, a, f_start, f_end, settings, cont))(models, accels)
 
 
 _DIMS = {
@@ -65,7 +57,7 @@ class BranchKernel:
     spec: RunSpec
     settings: SteadyStateSettings
     cont: ContinuationSettings
-    hb: HarmonicBalanceSettings | None = None
+    solver: SteadyStateSolver
     desc: str = "continuation"
     unit: str = "chunk"
     steps: int = 1
@@ -79,7 +71,7 @@ class BranchKernel:
 
     def solve(self, models, accels, progress) -> dict[str, np.ndarray]:
         f_start, f_end = float(self.spec.freqs[0]), float(self.spec.freqs[-1])
-        br = continuation_grid(models, accels, f_start, f_end, self.settings, self.cont, self.hb)
+        br = continuation_grid(models, accels, f_start, f_end, self.settings, self.cont, self.solver)
         c = np.asarray(br.coeffs)
         data = {
             "freq_hz": np.asarray(br.freq_hz),
@@ -105,9 +97,7 @@ def branches(
     setup: Setup, spec: RunSpec, grid: dict, models, accels, out: Path | None, show: bool
 ) -> xr.Dataset:
     """Trace one branch per grid point (chunked, resumable) and lay them out as a Dataset."""
-    kernel = BranchKernel(
-        spec, steady_settings(spec), continuation_settings(spec), harmonic_balance_settings(spec)
-    )
+    kernel = BranchKernel(spec, steady_settings(spec), continuation_settings(spec), steady_solver(spec))
     flat, _ = run_chunks(spec, models, accels, kernel, out, show)
     return branch_dataset(setup, spec, grid, flat)
 

@@ -16,17 +16,14 @@ import jax.numpy as jnp
 import numpy as np
 import xarray as xr
 
-from ..engine._harmonic_balance import HarmonicBalanceSettings
-from ..engine._model import G
+from ..engine import G, SteadyStateSettings, SteadyStateSolver, direction_labels, sweep_grid
 from ..engine._results import STEADY_STATE_STATUSES, flag_meanings
-from ..engine._steady_state import SteadyStateSettings
-from ..engine._sweep import direction_labels, sweep_grid
 from ..io._config import RunSpec
 from ..io._results import coords_for, unflatten, variable
 from ..setups._base import Setup, model_parameters, point_values
 from ._chunks import run_chunks
 from ._continuation import branches
-from ._settings import harmonic_balance_settings, steady_settings
+from ._settings import steady_settings, steady_solver
 
 
 def grid_models(setup: Setup, spec: RunSpec):
@@ -59,7 +56,7 @@ class SweepKernel:
 
     spec: RunSpec
     settings: SteadyStateSettings
-    hb: HarmonicBalanceSettings | None = None
+    solver: SteadyStateSolver
     desc: str = "frequency response"
     bucket: bool = True
     dims: dict = field(default_factory=dict)
@@ -87,8 +84,7 @@ class SweepKernel:
             self.settings,
             spec.direction,
             progress,
-            spec.method,
-            self.hb,
+            self.solver,
         )
         c = np.asarray(res.coeffs)
         data = {
@@ -102,10 +98,7 @@ class SweepKernel:
         }
         if not data["diagnostics"].shape[-1]:  # a model without diagnostics (nothing to store)
             del data["diagnostics"]
-        if spec.method in ("shooting", "harmonic_balance"):
-            data["floquet_max"] = np.asarray(res.floquet_max, dtype=float)
-        if spec.method == "harmonic_balance":
-            data |= {k: np.asarray(getattr(res, k), dtype=float) for k in HB_FIELDS}
+        data |= {k: np.asarray(getattr(res, k), dtype=float) for k in self.solver.stats}
         return data
 
 
@@ -147,7 +140,7 @@ def frequency_response(setup: Setup, spec: RunSpec, out: Path | None, show: bool
         spec,
         models,
         accels,
-        SweepKernel(spec, steady_settings(spec), harmonic_balance_settings(spec)),
+        SweepKernel(spec, steady_settings(spec), steady_solver(spec)),
         out,
         show,
     )

@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-from ..engine._continuation import ContinuationSettings
-from ..engine._harmonic_balance import HarmonicBalanceSettings
-from ..engine._steady_state import SteadyStateSettings
+from ..engine import SOLVERS, ContinuationSettings, SteadyStateSettings, SteadyStateSolver
 from ..io._config import RunSpec
 from ..io._schema import ConfigError
 
@@ -25,12 +23,10 @@ def continuation_settings(spec: RunSpec) -> ContinuationSettings:
         raise ConfigError(str(e)) from None
 
 
-def harmonic_balance_settings(spec: RunSpec) -> HarmonicBalanceSettings | None:
-    """The run's ``HarmonicBalanceSettings`` (``[harmonic_balance]``), or None
-    when ``sweep.method`` is not harmonic balance."""
-    if spec.method != "harmonic_balance":
-        return None
-    try:
-        return HarmonicBalanceSettings(**spec.harmonic_balance)
+def steady_solver(spec: RunSpec) -> SteadyStateSolver:
+    """The run's solver object (``sweep.method``), with its settings section (e.g.
+    ``[harmonic_balance]``) as its fields."""
+    try:  # the config holds a [harmonic_balance] table only where sweep.method names it
+        return SOLVERS[spec.method](**spec.harmonic_balance)
     except ValueError as e:
         raise ConfigError(str(e)) from None

@@ -17,12 +17,11 @@ from ._dense import solve_bordered as solve_bordered
 from ._dense import solve_small as solve_small
 from ._dense import solve_spd as solve_spd
 from ._harmonic_balance import HarmonicBalanceOrbit as HarmonicBalanceOrbit
-from ._harmonic_balance import HarmonicBalanceSettings as HarmonicBalanceSettings
 from ._harmonic_balance import harmonic_balance as harmonic_balance
 from ._hb_continuation import hb_continuation as hb_continuation
 from ._hb_form import BalanceForm as BalanceForm
 from ._hb_form import balance_problem as balance_problem
-from ._hb_sweep import hb_steady_state as hb_steady_state
+from ._hb_solver import HarmonicBalance as HarmonicBalance
 from ._model import G as G
 from ._model import Harmonic as Harmonic
 from ._model import SteadyStateModel as SteadyStateModel
@@ -37,6 +36,11 @@ from ._shard import shard_leading as shard_leading
 from ._shooting import PeriodicOrbit as PeriodicOrbit
 from ._shooting import shooting as shooting
 from ._signal import SampledSignal as SampledSignal
+from ._solvers import DIRECTIONS as DIRECTIONS
+from ._solvers import Shooting as Shooting
+from ._solvers import SteadyStateSolver as SteadyStateSolver
+from ._solvers import Transient as Transient
+from ._solvers import direction_labels as direction_labels
 from ._steady_state import STATUS_HB_NOT_CONVERGED as STATUS_HB_NOT_CONVERGED
 from ._steady_state import STATUS_HB_UNVERIFIED as STATUS_HB_UNVERIFIED
 from ._steady_state import STATUS_MAX_STEPS as STATUS_MAX_STEPS
@@ -49,8 +53,6 @@ from ._steady_state import SteadyStateSettings as SteadyStateSettings
 from ._steady_state import harmonic_coefficients as harmonic_coefficients
 from ._steady_state import integrate as integrate
 from ._steady_state import steady_state as steady_state
-from ._sweep import DIRECTIONS as DIRECTIONS
-from ._sweep import METHODS as METHODS
-from ._sweep import direction_labels as direction_labels
+from ._sweep import SOLVERS as SOLVERS
 from ._sweep import sweep as sweep
 from ._sweep import sweep_grid as sweep_grid

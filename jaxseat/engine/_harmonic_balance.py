@@ -58,37 +58,9 @@ from ._steady_state import (
 FLOQUET_METHODS = ("monodromy", "hill", "none")
 
 
-class HarmonicBalanceSettings(eqx.Module):
-    """How a harmonic-balance steady state is computed (static: changing one recompiles).
-
-    Attributes:
-        harmonics: H, harmonics of the state kept (1..H plus the mean); ≥ the output harmonics.
-        samples: N, time samples per period of the AFT evaluation; > 2H (more reduces aliasing of
-            the nonlinear forces, e.g. at foam lift-off).
-        tol: Newton stops when, for every state, |R| or the Newton correction is at most
-            tol·|Y − Y_eq| + atol (atol of the steady-state settings, state units), with tol
-            raised to 100·ε of the float type if below.
-        max_iterations: Newton iterations at most (each one Jacobian, N·n tangents).
-        verify: integrate one period from the orbit's phase-0 state for ``period_defect``.
-        floquet: "monodromy" (one forward-mode period with n tangents, the shooting code; exact),
-            "hill" (eigenvalues of the balance's Jacobian, the n with the smallest imaginary part;
-            no integration, but an eigenproblem of size n(2H+1)) or "none" (NaN).
-        line_search: most step halvings of the backtracking line search per iteration.
-        retry: a start from a neighbour's orbit (sweeps) that fails or lands on an unstable orbit
-            is retried from the static equilibrium (the linear response).
-        homotopy: if the solve still fails or lands on a saddle (sign det J < 0, the middle
-            branch between two folds), it is repeated as an amplitude homotopy over this many
-            levels (accel·j/L, each started from the last), then as a frequency homotopy
-            (f/2 → f); 0 disables both.
-        defect_tol: a converged orbit whose ``period_defect`` exceeds this (or whose verification
-            period fails) gets STATUS_HB_UNVERIFIED: too few harmonics for it (raise harmonics).
-        verify_max_steps: step limit of the one verification / monodromy period (a truncation
-            artefact deep in the stiff foam range that needs more is flagged, instead of holding
-            up a vmapped batch).
-        first_pass_iterations: batch sweeps (``independent``) first solve every point with this
-            many Newton iterations and no retries, then re-solve only the failed or unverified
-            points, in compacted chunks, with all of the above (see ``refine``).
-        refine: in that second pass use 2H harmonics and 2N samples (adaptive truncation).
+class BalanceSettings(eqx.Module):
+    """The settings of a harmonic-balance solve: the fields of the public ``HarmonicBalance``
+    solver (which documents them), read by the solve, the sweeps and the continuation.
     """
 
     harmonics: int = eqx.field(static=True, default=8)
@@ -129,7 +101,7 @@ class HarmonicBalanceSettings(eqx.Module):
             raise ValueError("harmonic_balance.verify_max_steps and first_pass_iterations must be >= 1")
 
 
-def check_harmonics(settings: SteadyStateSettings, hb: HarmonicBalanceSettings) -> None:
+def check_harmonics(settings: SteadyStateSettings, hb: BalanceSettings) -> None:
     """Raise ValueError if the balance keeps fewer harmonics than the outputs ask for."""
     if hb.harmonics < settings.harmonics:
         raise ValueError(
@@ -247,12 +219,12 @@ def structure_of(model: SteadyStateModel, n: int) -> tuple[int, int]:
     return nq, ns
 
 
-def newton_tol(hb: HarmonicBalanceSettings, dtype) -> float:
+def newton_tol(hb: BalanceSettings, dtype) -> float:
     """Newton's relative tolerance: ``hb.tol``, raised to 100·ε of the float type if below."""
     return max(hb.tol, 100 * float(jnp.finfo(dtype).eps))
 
 
-def newton_step(model, drive, aux, y, y_eq, b: Basis, hb: HarmonicBalanceSettings, atol, structure):
+def newton_step(model, drive, aux, y, y_eq, b: Basis, hb: BalanceSettings, atol, structure):
     """One damped Newton iteration on the balance at ``y`` (M, n), no parameter tangents. Returns
     dict(y, fac, sig, r, done, finite): the next iterate (``y`` itself where it already passes the
     convergence test, ``done``), the factorized Jacobian and the state sizes at ``y`` and its
@@ -285,9 +257,7 @@ def newton_step(model, drive, aux, y, y_eq, b: Basis, hb: HarmonicBalanceSetting
     return dict(y=y_new, fac=fac, sig=sig, r=res, done=done, finite=finite)
 
 
-def newton(
-    model, drive, aux, y_start, y_eq, b: Basis, hb: HarmonicBalanceSettings, atol, structure, iterations=None
-):
+def newton(model, drive, aux, y_start, y_eq, b: Basis, hb: BalanceSettings, atol, structure, iterations=None):
     """Damped Newton on the balance from ``y_start`` (M, n); no parameter tangents (pass
     stop-gradient copies), at most ``iterations`` iterations (may be traced; default
     ``hb.max_iterations``). Returns dict(y, fac, sig, i, r, done, finite): ``fac`` factorizes the
@@ -360,7 +330,7 @@ def _core(c: dict) -> dict:
     return {k: c[k] for k in ("y", "fac", "sig", "r", "done", "finite")}
 
 
-def _schedule(hb: HarmonicBalanceSettings, has_start: bool):
+def _schedule(hb: BalanceSettings, has_start: bool):
     """Attempts (accel factor, freq factor, start: 0 given / 1 equilibrium / 2 last, final): from
     ``start``; then (sweeps) from the equilibrium; then two homotopies from the equilibrium over
     ``hb.homotopy`` levels each, every level started from the last: in the amplitude (accel·j/L)
@@ -381,7 +351,7 @@ def harmonic_balance(
     model: SteadyStateModel,
     drive: Harmonic,
     settings: SteadyStateSettings | None = None,
-    hb: HarmonicBalanceSettings | None = None,
+    hb: BalanceSettings | None = None,
     *,
     aux=None,
     start: Float[Array, "M n"] | None = None,
@@ -394,7 +364,7 @@ def harmonic_balance(
         settings: output harmonics (``settings.harmonics`` ≤ ``hb.harmonics``), the integrator's
             tolerances for the Floquet / verification solves, and ``atol``, the absolute floor of
             the state sizes in the residual measure (state units).
-        hb: the balance's settings (``HarmonicBalanceSettings``).
+        hb: the balance's settings, a ``HarmonicBalance`` solver (default ``HarmonicBalance()``).
         start: state coefficients (2H+1, n) to start Newton from (e.g. a neighbour's
             ``state_coeffs``); default the static equilibrium, whose first Newton step is the
             linear response. With ``hb.retry`` a failed or unstable result from ``start`` is
@@ -408,7 +378,7 @@ def harmonic_balance(
     Differentiable in the model and drive (implicit function theorem, module docstring).
     """
     settings = SteadyStateSettings() if settings is None else settings
-    hb = HarmonicBalanceSettings() if hb is None else hb
+    hb = BalanceSettings() if hb is None else hb
     check_harmonics(settings, hb)
     for name, v in (("iterations", iterations), ("attempts", attempts)):
         if isinstance(v, int) and v < 1:

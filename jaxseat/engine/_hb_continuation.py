@@ -28,7 +28,7 @@ import jax.numpy as jnp
 
 from ._continuation import STATUS_STEP_COLLAPSE, Branch, ContinuationSettings
 from ._harmonic_balance import (
-    HarmonicBalanceSettings,
+    BalanceSettings,
     _floquet,
     converged_test,
     harmonic_balance,
@@ -52,7 +52,7 @@ def hb_continuation(
     f_end: float,
     settings: SteadyStateSettings | None = None,
     cont: ContinuationSettings | None = None,
-    hb: HarmonicBalanceSettings | None = None,
+    hb: BalanceSettings | None = None,
 ) -> Branch:
     """Trace the branch of harmonic-balance orbits from ``f_start`` toward ``f_end`` (Hz) at peak
     base acceleration ``accel`` (m/s²), through folds (pure JAX, vmappable).
@@ -63,7 +63,7 @@ def hb_continuation(
     """
     settings = SteadyStateSettings() if settings is None else settings
     cont = ContinuationSettings() if cont is None else cont
-    hb = HarmonicBalanceSettings() if hb is None else hb
+    hb = BalanceSettings() if hb is None else hb
     model, aux = balance_problem(model)
     y_eq = model.initial_state(aux)
     n, dt = y_eq.shape[0], y_eq.dtype

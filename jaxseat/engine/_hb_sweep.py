@@ -1,4 +1,4 @@
-"""Harmonic-balance steady states in the engine's sweeps (``method = "harmonic_balance"``).
+"""Harmonic-balance sweeps and grids (what ``HarmonicBalance.sweep`` and ``grid`` run).
 
 Batches are multi-pass, because under ``vmap`` a while loop costs its slowest lane: a hard point
 (retries, homotopies, more harmonics) would make every point of the batch pay for it.
@@ -35,7 +35,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from ._harmonic_balance import HarmonicBalanceSettings, equilibrium_coeffs, harmonic_balance
+from ._harmonic_balance import BalanceSettings, equilibrium_coeffs, harmonic_balance
 from ._hb_form import balance_problem
 from ._hb_queue import queued_newton
 from ._model import Harmonic, SteadyStateModel
@@ -44,23 +44,7 @@ from ._steady_state import (
     STATUS_NONFINITE,
     STATUS_OK,
     SteadyState,
-    SteadyStateSettings,
 )
-
-
-def hb_steady_state(
-    model: SteadyStateModel,
-    drive: Harmonic,
-    y0=None,
-    settings: SteadyStateSettings | None = None,
-    aux=None,
-    continuing=False,
-    hb: HarmonicBalanceSettings | None = None,
-) -> SteadyState:
-    """``harmonic_balance`` from the static equilibrium in the SteadyState layout (one point;
-    ``y0`` and ``continuing`` are not used: the balance starts from the linear response)."""
-    del y0, continuing
-    return harmonic_balance(model, drive, settings, hb, aux=aux).to_steady_state()
 
 
 def balance_equilibrium(model: SteadyStateModel, aux) -> jax.Array:
@@ -76,7 +60,7 @@ def pad_harmonics(y: jax.Array, harmonics: int) -> jax.Array:
     return out.at[1 + harmonics : 1 + harmonics + h].set(y[1 + h :])
 
 
-def second_pass_settings(hb: HarmonicBalanceSettings) -> HarmonicBalanceSettings:
+def second_pass_settings(hb: BalanceSettings) -> BalanceSettings:
     """The settings of the second pass (``hb`` with 2H, 2N if ``hb.refine``)."""
     if not hb.refine:
         return hb
@@ -172,7 +156,7 @@ def _lane_solver(solver, models, auxes, accels, per: int):
     return one
 
 
-def _first_pass_settings(hb: HarmonicBalanceSettings) -> HarmonicBalanceSettings:
+def _first_pass_settings(hb: BalanceSettings) -> BalanceSettings:
     it = min(hb.max_iterations, hb.first_pass_iterations)
     return dataclasses.replace(hb, retry=False, homotopy=0, max_iterations=it)
 
@@ -239,7 +223,7 @@ def _stage_lanes(n: int) -> int:
     return max(1, min(4 if _single_cpu() else 64, n // 16))
 
 
-def _first_pass(models, auxes, accels, freqs, settings, hb1: HarmonicBalanceSettings):
+def _first_pass(models, auxes, accels, freqs, settings, hb1: BalanceSettings):
     """Every point of the grid from the equilibrium with the first pass's settings: (SteadyState,
     state coefficients), leading dims (row, freq). On one CPU device with more points than a
     cache batch, Newton runs as a work queue (``queued_newton``)
@@ -275,11 +259,11 @@ def _first_pass(models, auxes, accels, freqs, settings, hb1: HarmonicBalanceSett
     return first, coeffs
 
 
-def hb_independent_grid(models, accels, freqs, settings, hb: HarmonicBalanceSettings | None = None):
+def hb_independent_grid(models, accels, freqs, settings, hb: BalanceSettings | None = None):
     """Independent multi-pass sweep (module docstring) over a batch of models and levels, the second
     pass compacted over the whole (batch × frequency) grid (``sweep`` uses it with a batch of
     one). Leaves have leading dims (batch, direction = 1, freq)."""
-    hb = HarmonicBalanceSettings() if hb is None else hb
+    hb = BalanceSettings() if hb is None else hb
     hb1 = _first_pass_settings(hb)
 
     b, nf = accels.shape[0], freqs.shape[0]
@@ -310,7 +294,7 @@ def hb_independent_grid(models, accels, freqs, settings, hb: HarmonicBalanceSett
     return jax.tree.map(lambda x: x.reshape((b, 1, nf) + x.shape[1:]), out)
 
 
-def hb_chain(model, accel, freqs, settings, aux, hb: HarmonicBalanceSettings, report=None):
+def hb_chain(model, accel, freqs, settings, aux, hb: BalanceSettings, report=None):
     """The first pass of an up/down sweep: over ``freqs`` in the given order, each orbit started
     from the previous one's state coefficients (a failed point restarts the next from the
     equilibrium). With ``hb.retry`` a start that fails or lands on a saddle (past a fold) is
@@ -339,7 +323,7 @@ def hb_continuation_grid(models, accels, freqs, settings, labels, hb=None, repor
     re-solve is compacted over the whole (batch × direction × frequency) grid, so it is batched
     once, not once per chain. Leaves have leading dims (batch, direction, freq), the
     frequency axis in the order of ``freqs``."""
-    hb = HarmonicBalanceSettings() if hb is None else hb
+    hb = BalanceSettings() if hb is None else hb
     b, nd, nf = accels.shape[0], len(labels), freqs.shape[0]
     flip = [d == "down" for d in labels]
     stacked = jnp.stack([freqs[::-1] if fl else freqs for fl in flip])

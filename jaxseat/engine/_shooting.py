@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import math
 
 import equinox as eqx
 import jax
@@ -369,49 +368,3 @@ def orbit_steady_state(orbit: PeriodicOrbit) -> SteadyState:
         diagnostics=jnp.where(ok, orbit.diagnostics, nan),
         floquet_max=jnp.where(ok, orbit.floquet_max, nan),
     )
-
-
-def shooting_steady_state(
-    model: SteadyStateModel, drive: Harmonic, y0, settings: SteadyStateSettings, aux, continuing=False
-) -> SteadyState:
-    """``shooting`` as a drop-in for ``steady_state``:
-    no warm-up (measured on 200 foam-block frequencies from equilibrium: 0 warm-up periods need
-    8 % (elastic) and 16 % (viscoelastic) fewer solver steps than 2, and fewer retries); a failed
-    or unstable result is retried after ``ceil(settings.transient_cycles)`` periods of transient."""
-    del continuing  # no warm-up either way: the secant iteration gets there in fewer periods
-    retry = math.ceil(settings.transient_cycles)
-    return orbit_steady_state(shooting(model, drive, y0, settings, aux, warmup_cycles=0, retry_cycles=retry))
-
-
-def shooting_sweep(model: SteadyStateModel, accel, freqs, settings: SteadyStateSettings, aux, report=None):
-    """Continuation sweep over ``freqs`` (in the given order) by shooting: each orbit starts from
-    the previous one and its Broyden iteration from the previous monodromy matrix, so after the
-    first frequency no iteration takes tangents (only the monodromy at each converged orbit).
-    Where that fails or lands on an unstable orbit (past a fold), the point starts again after
-    ``ceil(settings.transient_cycles)`` periods of transient and lands on the stable branch.
-    ``report(i)``, if given, is called (inside the trace) at step i. Returns stacked SteadyStates."""
-    y_eq = model.initial_state(aux)
-    retry = math.ceil(settings.transient_cycles)
-    first = shooting(
-        model, Harmonic(freqs[0], accel), y_eq, settings, aux, warmup_cycles=0, retry_cycles=retry
-    )
-
-    def step(carry, xs):
-        y, mono = carry
-        f, i = xs
-        if report is not None:
-            report(i)
-        orbit = shooting(
-            model, Harmonic(f, accel), y, settings, aux, warmup_cycles=0, monodromy0=mono, retry_cycles=retry
-        )
-        ok = (orbit.status == STATUS_OK) & orbit.converged
-        # A failed point restarts the next one from equilibrium (with the last good Jacobian).
-        carry = (jnp.where(ok, orbit.y0, y_eq), jnp.where(ok, orbit.monodromy, mono))
-        return carry, orbit_steady_state(orbit)
-
-    ok0 = (first.status == STATUS_OK) & first.converged
-    carry0 = (jnp.where(ok0, first.y0, y_eq), first.monodromy)
-    idx = jnp.arange(1, freqs.shape[0])
-    _, rest = jax.lax.scan(step, carry0, (freqs[1:], idx))
-    head = orbit_steady_state(first)
-    return jax.tree.map(lambda a, b: jnp.concatenate([a[None], b]), head, rest)

@@ -22,9 +22,9 @@ import jax.numpy as jnp
 import numpy as np
 import tomli_w
 
-from ..analyses._settings import harmonic_balance_settings, steady_settings
+from ..analyses._settings import steady_settings, steady_solver
+from ..engine import direction_labels
 from ..engine._model import G
-from ..engine._sweep import direction_labels
 from ..io._config import ConfigError, RunSpec
 from ..io._frf_data import read_frf_data, validate_table
 from ..setups._base import Setup
@@ -309,8 +309,7 @@ def build_problem(spec: RunSpec, data: dict[str, np.ndarray]):
         addresses=addrs,
         loss=fit["loss"],
         penalty=fit["failed_penalty"],
-        method=spec.method,
-        hb=harmonic_balance_settings(spec),
+        solver=steady_solver(spec),
     )
     return problem, params, addrs, data, freqs, conds
 

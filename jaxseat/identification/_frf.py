@@ -18,10 +18,15 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Complex, Float
 
-from ..engine._harmonic_balance import HarmonicBalanceSettings
-from ..engine._model import Harmonic, SteadyStateModel
-from ..engine._steady_state import STATUS_OK, SteadyStateSettings
-from ..engine._sweep import _solver, sweep
+from ..engine import (
+    STATUS_OK,
+    Harmonic,
+    SteadyStateModel,
+    SteadyStateSettings,
+    SteadyStateSolver,
+    Transient,
+    sweep,
+)
 from ._address import Address, apply
 
 LOSSES = ("log", "linear")
@@ -56,8 +61,8 @@ class FrfProblem(eqx.Module):
         log_amp, amp, amp_scale, amp_weight: amplitude terms per row.
         phase_row, phase, phase_weight: the rows with a fitted phase, their phase (rad) and weight.
         settings, direction, addresses, loss, penalty: static configuration.
-        method: "transient" or "shooting" (derivatives of shooting orbits by the implicit
-            function theorem, ``jaxseat.engine._shooting``).
+        solver: the steady-state solver (``Transient``, ``Shooting``, ``HarmonicBalance``; the
+            periodic-orbit solvers differentiate by the implicit function theorem).
     """
 
     models: SteadyStateModel
@@ -76,8 +81,7 @@ class FrfProblem(eqx.Module):
     addresses: tuple[Address, ...] = eqx.field(static=True)
     loss: str = eqx.field(static=True, default="log")
     penalty: float = eqx.field(static=True, default=5.0)
-    method: str = eqx.field(static=True, default="transient")
-    hb: HarmonicBalanceSettings | None = None  # settings of method = "harmonic_balance"
+    solver: SteadyStateSolver = Transient()
 
     def coefficients(self, theta: Float[Array, " P"]) -> tuple[Complex[Array, " N"], Array]:
         """Complex harmonic coefficient and solver status of every data row at parameters θ."""
@@ -87,8 +91,7 @@ class FrfProblem(eqx.Module):
             def one(c, f):
                 model = apply(jax.tree.map(lambda x: x[c], self.models), self.addresses, theta)
                 aux = model.prepare()
-                solve = _solver(self.method, self.hb)
-                ss = solve(model, Harmonic(f, self.accel[c]), None, self.settings, aux)
+                ss = self.solver.point(model, Harmonic(f, self.accel[c]), None, self.settings, aux)
                 return ss.coeffs, ss.status
 
             coeffs, status = jax.vmap(one)(ix.pair_cond, ix.pair_freq)
@@ -97,9 +100,7 @@ class FrfProblem(eqx.Module):
 
         def per_condition(model, accel):
             model = apply(model, self.addresses, theta)
-            ss = sweep(
-                model, accel, self.freqs, self.settings, self.direction, method=self.method, hb=self.hb
-            )
+            ss = sweep(model, accel, self.freqs, self.settings, self.direction, solver=self.solver)
             return ss.coeffs, ss.status
 
         coeffs, status = jax.vmap(per_condition)(self.models, self.accel)  # (C, D, F, out, H+1)

@@ -17,8 +17,8 @@ from typing import Any
 import tomli_w
 
 from ..comfort import INPUT_CLASSES, ROAD_CLASSES
+from ..engine import DIRECTIONS
 from ..engine._buckets import BUCKETS
-from ..engine._sweep import DIRECTIONS
 from ..foam._law import DEFAULT_STRAIN_MAX, TABLE1_A, TABLE1_ALPHA, TABLE1_K
 from ._methods import CONTINUATION_KEYS, HARMONIC_BALANCE_KEYS, METHODS, harmonic_balance_section
 from ._schema import (

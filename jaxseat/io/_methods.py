@@ -5,10 +5,11 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from ..engine import SOLVERS
 from ..engine._harmonic_balance import FLOQUET_METHODS as FLOQUET
 from ._schema import ConfigError, Key, nonneg, positive, section
 
-METHODS = ("transient", "shooting", "harmonic_balance")
+METHODS = tuple(SOLVERS)  # the solvers a config names in sweep.method
 CONTINUATION_KEYS = {
     "max_points": Key("int", 400, "points per branch (buffer size)", lambda n: n >= 3, ">= 3"),
     "ds0": Key("float", 0.005, "first arclength step (scaled)", positive, "> 0"),
