@@ -17,12 +17,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..engine._buckets import grid_order, inverse
-from ..engine._progress import NullProgress, TqdmProgress
-from ..engine._shard import grid_sharding, shard_leading
-from ..io._config import RunSpec
-from ..io._results import ChunkStore
-from ..io._schema import ConfigError
+from ..engine import NullProgress, TqdmProgress, grid_order, grid_sharding, inverse, shard_leading
+from ..io import ChunkStore, ConfigError, RunSpec
 
 
 class ChunkKernel(Protocol):

@@ -22,9 +22,8 @@ import xarray as xr
 
 from ..engine import Branch, ContinuationSettings, SteadyStateSettings, SteadyStateSolver, branch_events
 from ..engine._results import flag_meanings
-from ..io._config import RunSpec
-from ..io._results import coords_for, unflatten, variable
-from ..setups._base import Setup
+from ..io import RunSpec, coords_for, unflatten, variable
+from ..setups import Setup
 from ._chunks import run_chunks
 from ._settings import continuation_settings, steady_settings, steady_solver
 

@@ -18,8 +18,7 @@ import xarray as xr
 
 from ..engine import G, SteadyStateSettings, SteadyStateSolver, direction_labels, sweep_grid
 from ..engine._results import STEADY_STATE_STATUSES, flag_meanings
-from ..io._config import RunSpec
-from ..io._results import coords_for, unflatten, variable
+from ..io import RunSpec, coords_for, unflatten, variable
 from ..setups._base import Setup, model_parameters, point_values
 from ._chunks import run_chunks
 from ._continuation import branches

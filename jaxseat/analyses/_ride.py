@@ -31,12 +31,9 @@ import numpy as np
 import xarray as xr
 
 from ..comfort import crest_factor, mtvv, rms, vdv, weighted
-from ..engine._model import SteadyStateModel
+from ..engine import SampledSignal, SteadyStateModel, SteadyStateSettings
 from ..engine._results import RIDE_STATUSES, Status, flag_meanings
-from ..engine._signal import SampledSignal
-from ..engine._steady_state import SteadyStateSettings
-from ..io._config import RunSpec
-from ..io._results import coords_for, unflatten, variable
+from ..io import RunSpec, coords_for, unflatten, variable
 from ..setups._base import Setup, model_parameters, point_values
 from ._chunks import run_chunks
 from ._ride_linear import linear_response

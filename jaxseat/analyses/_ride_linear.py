@@ -24,8 +24,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Complex, Float
 
 from ..comfort import spectral_seat_value
-from ..engine import solve_small
-from ..engine._model import SteadyStateModel
+from ..engine import SteadyStateModel, solve_small
 
 AXES = ("z", "x")
 

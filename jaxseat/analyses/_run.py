@@ -13,9 +13,8 @@ from pathlib import Path
 import jax
 import xarray as xr
 
-from ..io._config import RunSpec
-from ..io._results import to_netcdf
-from ..setups._registry import get_setup, load_config
+from ..io import RunSpec, to_netcdf
+from ..setups import get_setup, load_config
 from ._frequency_response import frequency_response
 from ._ride import ride
 from ._seated_body import seated_person

@@ -29,10 +29,8 @@ import xarray as xr
 from jaxtyping import Array, ArrayLike, Complex, Float
 
 from ..comfort import INPUT_CLASSES, input_spectrum, road_floor_psd, spectral_seat_value
-from ..engine._model import SteadyStateModel
-from ..io._config import RunSpec
-from ..io._results import coords_for, unflatten, variable
-from ..io._schema import ConfigError, parse_freqs
+from ..engine import SteadyStateModel
+from ..io import ConfigError, RunSpec, coords_for, parse_freqs, unflatten, variable
 from ..models.human import PRESET, REFERENCE_BODY_MASS, SeatedHuman, scaled_human
 from ..setups._base import Setup, model_parameters, point_values
 from ._ride_linear import compiled_at_equilibrium, feedthrough, response_rows

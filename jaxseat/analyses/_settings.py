@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 from ..engine import SOLVERS, ContinuationSettings, SteadyStateSettings, SteadyStateSolver
-from ..io._config import RunSpec
-from ..io._schema import ConfigError
+from ..io import ConfigError, RunSpec
 
 
 def steady_settings(spec: RunSpec) -> SteadyStateSettings:

@@ -19,9 +19,9 @@ from typing import Any
 
 import numpy as np
 
-from ..foam._law import DEFAULT_STRAIN_MAX, FoamParams
+from ..foam import DEFAULT_STRAIN_MAX, FoamParams
 from ..identification import joint_refine, monotone_limit, two_stage_fit
-from ..io._cyclic_data import CyclicDataError, read_cyclic_csv, write_foam_toml
+from ..io import CyclicDataError, read_cyclic_csv, write_foam_toml
 
 
 def _fmt(x) -> str:
@@ -79,7 +79,7 @@ def run_fit_foam(
         + notes
     )
     write_foam_toml(foam, out, comment)
-    from ..plots._foam_id import plot_foam_fit
+    from ..plots import plot_foam_fit
 
     plot_foam_fit(t, e, s, fit, png, title=f"{Path(data).name}: {how}")
     return {

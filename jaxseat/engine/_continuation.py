@@ -26,6 +26,8 @@ period-doubling test sign det(M + I) (changes sign when a real multiplier crosse
 
 from __future__ import annotations
 
+import math
+
 import diffrax
 import equinox as eqx
 import jax
@@ -33,6 +35,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Bool, Complex, Float, Int
 
+from ._fields import at_least, check_settings, positive, setting
 from ._model import Harmonic, SteadyStateModel, field
 from ._results import Status
 from ._shooting import sample_orbit, shooting
@@ -61,24 +64,19 @@ class ContinuationSettings(eqx.Module):
         warmup_cycles: periods integrated from equilibrium before shooting the first orbit.
     """
 
-    max_points: int = eqx.field(static=True, default=400)
-    ds0: float = eqx.field(static=True, default=0.005)
-    ds_min: float = eqx.field(static=True, default=1e-6)
-    ds_max: float = eqx.field(static=True, default=0.02)
-    newton_iterations: int = eqx.field(static=True, default=6)
-    newton_tol: float = eqx.field(static=True, default=1e-9)
-    max_turn: float = eqx.field(static=True, default=0.3)
-    warmup_cycles: int = eqx.field(static=True, default=10)
+    max_points: int = setting(400, "points per branch (buffer size)", ">= 3", at_least(3))
+    ds0: float = setting(0.005, "first arclength step (scaled)", "> 0", positive)
+    ds_min: float = setting(1e-6, "smallest arclength step (scaled)", "> 0", positive)
+    ds_max: float = setting(0.02, "largest arclength step (scaled)", "> 0", positive)
+    newton_iterations: int = setting(6, "corrector iterations per step", ">= 2", at_least(2))
+    newton_tol: float = setting(1e-9, "relative corrector residual", "> 0", positive)
+    max_turn: float = setting(0.3, "rad", "in (0, pi)", lambda x: 0 < x < math.pi, "largest tangent turn")
+    warmup_cycles: int = setting(10, "periods before the first orbit", ">= 0", at_least(0))
 
     def __check_init__(self):
-        if self.max_points < 3:
-            raise ValueError("continuation.max_points must be >= 3")
-        if not (0 < self.ds_min <= self.ds0 <= self.ds_max):
+        check_settings(self, "continuation")
+        if not (self.ds_min <= self.ds0 <= self.ds_max):
             raise ValueError("continuation steps need 0 < ds_min <= ds0 <= ds_max")
-        if self.newton_iterations < 2:
-            raise ValueError("continuation.newton_iterations must be >= 2")
-        if not (self.newton_tol > 0 and 0 < self.max_turn < jnp.pi):
-            raise ValueError("continuation.newton_tol must be > 0 and 0 < max_turn < pi")
 
 
 class Branch(eqx.Module):

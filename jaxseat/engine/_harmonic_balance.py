@@ -39,6 +39,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Bool, Complex, Float, Int
 
+from ._fields import at_least, check_settings, setting
 from ._hb_form import balance_problem, physical_state
 from ._hb_linalg import Basis, basis, coupling, dense_jacobian, factor, hill_multipliers, solve
 from ._model import Harmonic, SteadyStateModel, field, field_jacobian
@@ -63,42 +64,41 @@ class BalanceSettings(eqx.Module):
     solver (which documents them), read by the solve, the sweeps and the continuation.
     """
 
-    harmonics: int = eqx.field(static=True, default=8)
-    samples: int = eqx.field(static=True, default=64)
-    tol: float = eqx.field(static=True, default=1e-9)
-    max_iterations: int = eqx.field(static=True, default=30)
-    verify: bool = eqx.field(static=True, default=True)
-    floquet: str = eqx.field(static=True, default="monodromy")
-    line_search: int = eqx.field(static=True, default=8)
-    retry: bool = eqx.field(static=True, default=True)
-    homotopy: int = eqx.field(static=True, default=4)
-    defect_tol: float = eqx.field(static=True, default=1e-3)
-    verify_max_steps: int = eqx.field(static=True, default=4096)
-    first_pass_iterations: int = eqx.field(static=True, default=12)
-    refine: bool = eqx.field(static=True, default=True)
+    harmonics: int = setting(8, "", ">= 1", at_least(1), "harmonics H of the state's Fourier series")
+    samples: int = setting(64, "per period", ">= 4", at_least(4), "time samples N per period (N > 2H)")
+    tol: float = setting(1e-9, "relative", "> 0", lambda x: x > 0, "Newton tolerance on the balance residual")
+    max_iterations: int = setting(30, "", ">= 1", at_least(1), "Newton iterations per attempt")
+    verify: bool = setting(True, "", doc="integrate one period from each orbit (period_defect)")
+    floquet: str = setting(
+        "monodromy",
+        "",
+        f"one of {FLOQUET_METHODS}",
+        lambda s: s in FLOQUET_METHODS,
+        "Floquet multipliers: one monodromy period, Hill's eigenvalues, or none",
+    )
+    line_search: int = setting(
+        8, "halvings", ">= 0", at_least(0), "step halvings of the line search per iteration"
+    )
+    retry: bool = setting(True, "", doc="sweeps: retry a failed or unstable warm start from equilibrium")
+    homotopy: int = setting(4, "levels", ">= 0", at_least(0), "levels of each fallback homotopy (0: none)")
+    defect_tol: float = setting(
+        1e-3, "relative", "> 0", lambda x: x > 0, "largest period_defect of a trusted orbit (else status 6)"
+    )
+    verify_max_steps: int = setting(
+        4096, "steps", ">= 1", at_least(1), "step limit of the verification / monodromy period"
+    )
+    first_pass_iterations: int = setting(
+        12, "", ">= 1", at_least(1), "Newton iterations of a batch's first pass (no retries)"
+    )
+    refine: bool = setting(True, "", doc="second pass of a batch at 2H harmonics and 2N samples")
 
     def __check_init__(self):
-        if self.harmonics < 1:
-            raise ValueError(f"harmonic_balance.harmonics = {self.harmonics} must be >= 1")
+        check_settings(self, "harmonic_balance")
         if self.samples <= 2 * self.harmonics:
             raise ValueError(
                 f"harmonic_balance.samples = {self.samples} must exceed 2*harmonics = "
                 f"{2 * self.harmonics} (Nyquist); raise samples or lower harmonics"
             )
-        if not self.tol > 0:
-            raise ValueError(f"harmonic_balance.tol = {self.tol} must be > 0")
-        if self.max_iterations < 1:
-            raise ValueError(f"harmonic_balance.max_iterations = {self.max_iterations} must be >= 1")
-        if self.floquet not in FLOQUET_METHODS:
-            raise ValueError(f"harmonic_balance.floquet = {self.floquet!r}; choose one of {FLOQUET_METHODS}")
-        if self.homotopy < 0:
-            raise ValueError("harmonic_balance.homotopy must be >= 0")
-        if self.line_search < 0:
-            raise ValueError("harmonic_balance.line_search must be >= 0")
-        if not self.defect_tol > 0:
-            raise ValueError(f"harmonic_balance.defect_tol = {self.defect_tol} must be > 0")
-        if self.verify_max_steps < 1 or self.first_pass_iterations < 1:
-            raise ValueError("harmonic_balance.verify_max_steps and first_pass_iterations must be >= 1")
 
 
 def check_harmonics(settings: SteadyStateSettings, hb: BalanceSettings) -> None:

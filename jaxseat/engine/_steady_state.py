@@ -18,6 +18,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Bool, Complex, Float, Int
 
+from ._fields import at_least, check_settings, one_of, positive, setting
 from ._mode_guard import reverse_mode_error
 from ._model import Harmonic, SteadyStateModel, field
 from ._model import outputs as model_outputs
@@ -37,6 +38,7 @@ _SOLVERS = {
     "dopri5": diffrax.Dopri5,
     "dopri8": diffrax.Dopri8,
 }
+NONNEG = at_least(0)
 
 
 class SteadyStateSettings(eqx.Module):
@@ -70,51 +72,38 @@ class SteadyStateSettings(eqx.Module):
     """
 
     harmonics: int = eqx.field(static=True, default=3)
-    transient_cycles: float = eqx.field(static=True, default=20.0)
-    transient_seconds: float = eqx.field(static=True, default=5.0)
-    transient_time_constants: float = eqx.field(static=True, default=5.0)
-    continuation_cycles: float = eqx.field(static=True, default=4.0)
-    continuation_seconds: float = eqx.field(static=True, default=0.0)
-    continuation_time_constants: float = eqx.field(static=True, default=1.0)
-    window_cycles: int = eqx.field(static=True, default=4)
-    max_windows: int = eqx.field(static=True, default=16)
-    samples_per_cycle: int = eqx.field(static=True, default=64)
-    tol: float = eqx.field(static=True, default=1e-4)
-    atol_ss: float = eqx.field(static=True, default=1e-12)
-    rtol: float = eqx.field(static=True, default=1e-8)
-    atol: float = eqx.field(static=True, default=1e-10)
-    solver: str = eqx.field(static=True, default="tsit5")
-    max_steps: int = eqx.field(static=True, default=200_000)
+    transient_cycles: float = setting(20.0, "periods", ">= 0", NONNEG, "shortest transient")
+    transient_seconds: float = setting(5.0, "s", ">= 0", NONNEG, "shortest transient")
+    transient_time_constants: float = setting(
+        5.0, "model relaxation times", ">= 0", NONNEG, "shortest transient"
+    )
+    continuation_cycles: float = setting(4.0, "periods", ">= 0", NONNEG, "transient of later sweep steps")
+    continuation_seconds: float = setting(0.0, "s", ">= 0", NONNEG, "transient of later sweep steps")
+    continuation_time_constants: float = setting(
+        1.0, "model relaxation times", ">= 0", NONNEG, "transient of later sweep steps"
+    )
+    window_cycles: int = setting(4, "periods", ">= 1", at_least(1), "periods per analysis window")
+    max_windows: int = setting(16, "", ">= 2", at_least(2), "most windows before giving up")
+    samples_per_cycle: int = setting(64, "", ">= 4", at_least(4), "samples per period for the DFT")
+    tol: float = setting(1e-4, "relative", "> 0", positive, "agreement of two windows' harmonics")
+    atol_ss: float = setting(1e-12, "output units", ">= 0", NONNEG, "absolute floor of that test")
+    rtol: float = setting(1e-8, "relative", "> 0", positive, "integrator relative tolerance")
+    atol: float = setting(1e-10, "state units", "> 0", positive, "integrator absolute tolerance")
+    solver: str = setting("tsit5", "", *one_of(_SOLVERS), "integrator")
+    max_steps: int = setting(200_000, "", ">= 1", at_least(1), "step limit per solve")
     adjoint: str = eqx.field(static=True, default="forward")
 
     def __check_init__(self):
         if self.harmonics < 1:
             raise ValueError("steady_state.harmonics must be >= 1")
+        check_settings(self, "steady_state")
         if self.samples_per_cycle <= 2 * self.harmonics:
             raise ValueError(
                 f"steady_state.samples_per_cycle = {self.samples_per_cycle} must exceed "
                 f"2*harmonics = {2 * self.harmonics} (Nyquist)"
             )
-        if self.max_windows < 2:
-            raise ValueError("steady_state.max_windows must be >= 2 (two windows are compared)")
-        if self.window_cycles < 1:
-            raise ValueError("steady_state.window_cycles must be >= 1")
-        lengths = (
-            self.transient_cycles,
-            self.transient_seconds,
-            self.transient_time_constants,
-            self.continuation_cycles,
-            self.continuation_seconds,
-            self.continuation_time_constants,
-        )
-        if min(lengths) < 0:
-            raise ValueError("steady_state transient lengths (cycles, seconds, time constants) must be >= 0")
-        if not (self.tol > 0 and self.rtol > 0 and self.atol > 0):
-            raise ValueError("steady_state.tol, rtol and atol must be > 0")
         if self.adjoint not in ("forward", "recursive"):
             raise ValueError(f"steady_state.adjoint = {self.adjoint!r}; choose 'forward' or 'recursive'")
-        if self.solver not in _SOLVERS:
-            raise ValueError(f"steady_state.solver = {self.solver!r}; choose one of {sorted(_SOLVERS)}")
 
 
 class SteadyState(eqx.Module):

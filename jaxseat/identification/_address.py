@@ -11,8 +11,7 @@ from __future__ import annotations
 import re
 from typing import Any
 
-from ..setups._address import Address
-from ..setups._registry import get_setup
+from ..setups import Address, get_setup
 
 __all__ = ["Address", "addresses", "apply", "resolve"]
 

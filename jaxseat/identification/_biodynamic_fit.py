@@ -20,11 +20,10 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from ..analyses._ride_linear import apparent_mass, transmissibility
-from ..io._biodynamic_data import read_biodynamic_data, reference_data_path, validate_biodynamic_table
-from ..io._config import ConfigError, RunSpec
+from ..analyses import apparent_mass, transmissibility
+from ..io import ConfigError, RunSpec, read_biodynamic_data, reference_data_path, validate_biodynamic_table
+from ..setups import get_setup, load_config
 from ..setups._base import Setup, model_parameters, point_values
-from ..setups._registry import get_setup, load_config
 from ._fit import (
     FitResult,
     _address_table,

@@ -22,13 +22,10 @@ import jax.numpy as jnp
 import numpy as np
 import tomli_w
 
-from ..analyses._settings import steady_settings, steady_solver
-from ..engine import direction_labels
-from ..engine._model import G
-from ..io._config import ConfigError, RunSpec
-from ..io._frf_data import read_frf_data, validate_table
-from ..setups._base import Setup
-from ..setups._registry import get_setup, load_config
+from ..analyses import steady_settings, steady_solver
+from ..engine import G, direction_labels
+from ..io import ConfigError, RunSpec, read_frf_data, validate_table
+from ..setups import Setup, get_setup, load_config
 from ._address import Address, resolve
 from ._frf import LOSSES, FrfIndex, FrfProblem
 from ._optimize import OptimizerSettings, Optimum, minimize, residual_kernel, start_points

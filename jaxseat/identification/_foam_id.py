@@ -52,7 +52,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import ArrayLike, Float
 
-from ..foam._law import DEFAULT_STRAIN_MAX, FoamParams
+from ..foam import DEFAULT_STRAIN_MAX, FoamParams
 from ._foam_record import (
     _delta_operator,
     _DeltaOperator,

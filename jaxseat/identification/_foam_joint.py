@@ -21,7 +21,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
-from ..foam._law import FoamParams, total_stress
+from ..foam import FoamParams, total_stress
 from ._driver import OptimizerSettings, drive
 from ._foam_id import FoamFit, _vandermonde
 from ._foam_record import _rms, prony_states, stress_prediction

@@ -24,8 +24,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
-from ..foam._cycles import find_cycles, turning_points
-from ..foam._law import FoamParams, tangent_modulus, total_stress
+from ..foam import FoamParams, find_cycles, tangent_modulus, total_stress, turning_points
 
 __all__ = [
     "find_cycles",

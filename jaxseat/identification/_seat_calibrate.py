@@ -23,7 +23,7 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from ..models.seat._statics import EquilibriumError, EquilibriumReport
+from ..models.seat import EquilibriumError, EquilibriumReport
 from ._driver import OptimizerSettings
 from ._seat_linear import base_model_from_config, continue_equilibrium, linear_peaks, settle_equilibrium
 from ._seat_objective import ObjectiveSettings

@@ -13,9 +13,15 @@ import numpy as np
 from jaxtyping import ArrayLike, Float
 
 from ..analyses import find_peaks
-from ..engine._model import G
-from ..models.seat._model import Equilibrium, SeatOccupant, initial_posture
-from ..models.seat._statics import EquilibriumReport, linear_response, seat_equilibrium
+from ..engine import G
+from ..models.seat import (
+    Equilibrium,
+    EquilibriumReport,
+    SeatOccupant,
+    initial_posture,
+    linear_response,
+    seat_equilibrium,
+)
 from ..setups import SeatSetup, foam_from_spec, get_setup, load_config, seat_model
 from ._seat_objective import ObjectiveSettings
 from ._seat_parameters import OUTPUT_INDEX, apply_parameters

@@ -37,10 +37,9 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from ..engine import solve_small
-from ..engine._model import G
-from ..foam._law import tangent_modulus
-from ..models.seat._model import Equilibrium, SeatOccupant, reduced_eigen
+from ..engine import G, solve_small
+from ..foam import tangent_modulus
+from ..models.seat import Equilibrium, SeatOccupant, reduced_eigen
 from ._seat_parameters import OUTPUT_INDEX, PeakTarget, apply_parameters
 
 DEG = math.pi / 180.0

@@ -18,7 +18,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
-from ..models.seat._model import SeatOccupant
+from ..models.seat import SeatOccupant
 from ._address import Address, addresses, apply
 from ._transforms import Bounded
 

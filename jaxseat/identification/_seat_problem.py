@@ -20,7 +20,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..models.seat._statics import EquilibriumError, EquilibriumReport, seat_equilibrium
+from ..models.seat import EquilibriumError, EquilibriumReport, seat_equilibrium
 from ._driver import OptimizerSettings, Optimum, drive
 from ._seat_objective import objective_value_and_grad
 from ._seat_parameters import apply_parameters

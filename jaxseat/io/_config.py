@@ -17,15 +17,15 @@ from typing import Any
 import tomli_w
 
 from ..comfort import INPUT_CLASSES, ROAD_CLASSES
-from ..engine import DIRECTIONS
-from ..engine._buckets import BUCKETS
-from ..foam._law import DEFAULT_STRAIN_MAX, TABLE1_A, TABLE1_ALPHA, TABLE1_K
+from ..engine import BUCKETS, DIRECTIONS, SteadyStateSettings
+from ..foam import DEFAULT_STRAIN_MAX, TABLE1_A, TABLE1_ALPHA, TABLE1_K
 from ._methods import CONTINUATION_KEYS, HARMONIC_BALANCE_KEYS, METHODS, harmonic_balance_section
 from ._schema import (
     ConfigError,
     Key,
     check_fit_data,
     check_keys,
+    keys_of,
     nonneg,
     number,
     parse_freqs,
@@ -112,29 +112,7 @@ SWEEP_KEYS = {
     ),
 }
 
-STEADY_KEYS = {
-    "transient_cycles": Key("float", 20.0, "periods", nonneg, ">= 0", "shortest transient"),
-    "transient_seconds": Key("float", 5.0, "s", nonneg, ">= 0", "shortest transient"),
-    "transient_time_constants": Key(
-        "float", 5.0, "model relaxation times", nonneg, ">= 0", "shortest transient"
-    ),
-    "continuation_cycles": Key("float", 4.0, "periods", nonneg, ">= 0", "transient of later sweep steps"),
-    "continuation_seconds": Key("float", 0.0, "s", nonneg, ">= 0", "transient of later sweep steps"),
-    "continuation_time_constants": Key(
-        "float", 1.0, "model relaxation times", nonneg, ">= 0", "transient of later sweep steps"
-    ),
-    "window_cycles": Key("int", 4, "periods", positive, ">= 1", "periods per analysis window"),
-    "max_windows": Key("int", 16, "", lambda n: n >= 2, ">= 2", "most windows before giving up"),
-    "samples_per_cycle": Key("int", 64, "", lambda n: n >= 4, ">= 4", "samples per period for the DFT"),
-    "tol": Key("float", 1e-4, "relative", positive, "> 0", "agreement of two windows' harmonics"),
-    "atol_ss": Key("float", 1e-12, "output units", nonneg, ">= 0", "absolute floor of that test"),
-    "rtol": Key("float", 1e-8, "relative", positive, "> 0", "integrator relative tolerance"),
-    "atol": Key("float", 1e-10, "state units", positive, "> 0", "integrator absolute tolerance"),
-    "solver": Key(
-        "str", "tsit5", "", lambda s: s in ("tsit5", "dopri5", "dopri8"), "tsit5|dopri5|dopri8", "integrator"
-    ),
-    "max_steps": Key("int", 200_000, "", positive, ">= 1", "step limit per solve"),
-}
+STEADY_KEYS = keys_of(SteadyStateSettings)
 
 ANALYSIS_KEYS = {
     "kind": Key("str", None, "", None, "", "the analysis; the model's first is the default"),

@@ -15,8 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..foam._cycles import find_cycles
-from ..foam._law import FoamParams
+from ..foam import FoamParams, find_cycles
 from ._config import ConfigError
 
 COLUMNS = ("time_s", "strain", "stress_pa")

@@ -8,6 +8,7 @@ live with their setups (``jaxseat.setups``), the generic sections in ``jaxseat.i
 from __future__ import annotations
 
 import copy
+import dataclasses
 import difflib
 import math
 from dataclasses import dataclass
@@ -330,3 +331,16 @@ def check_columns(table, columns, required, where: str) -> None:
     missing = [k for k in required if k not in table]
     if missing:
         raise ConfigError(f"{where}: missing column(s) {missing}; a row needs {list(required)}")
+
+
+def keys_of(cls) -> dict[str, Key]:
+    """Config keys from a settings class's ``setting`` fields (the engine's settings fields with
+    config metadata; the others, e.g. ``harmonics`` set from ``sweep``, are not keys of the
+    section): the default, unit, range and doc are the field's, so a new setting is one field."""
+    return {
+        f.name: Key(
+            f.type, f.default, f.metadata["unit"], f.metadata["check"], f.metadata["rule"], f.metadata["doc"]
+        )
+        for f in dataclasses.fields(cls)
+        if "unit" in f.metadata
+    }

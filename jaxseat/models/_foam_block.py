@@ -16,7 +16,7 @@ import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
 from ..engine._model import G, Harmonic, check_field
-from ..foam._law import FoamParams, elastic_stress, prony_rate, table1, tangent_modulus, total_stress
+from ..foam import FoamParams, elastic_stress, prony_rate, table1, tangent_modulus, total_stress
 from ._foam_contact import FoamContactModel
 
 BLOCK_SIDE = 0.0762  # m, the paper's 3-inch cube

@@ -9,8 +9,8 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Bool, Float
 
-from ..engine._model import SteadyStateModel
-from ..foam._law import prony_offset
+from ..engine import SteadyStateModel
+from ..foam import prony_offset
 
 
 class FoamContactModel(SteadyStateModel):

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 from jaxtyping import ArrayLike, Float
 
-from ..identification._foam_id import FoamFit, stress_prediction
+from ..identification import FoamFit, stress_prediction
 from ._common import _pyplot, _save
 
 

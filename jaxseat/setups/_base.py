@@ -16,9 +16,8 @@ import equinox as eqx
 import numpy as np
 import xarray as xr
 
-from ..engine._model import SteadyStateModel
-from ..io._config import ModelSection, RunSpec
-from ..io._results import grid_points, variable
+from ..engine import SteadyStateModel
+from ..io import ModelSection, RunSpec, grid_points, variable
 from ..io._schema import ConfigError, section
 from ._address import Address
 

@@ -7,10 +7,8 @@ from typing import ClassVar
 import numpy as np
 import xarray as xr
 
-from ..foam._cyclic import cyclic_test
-from ..foam._law import FoamParams, check_monotone
-from ..io._config import ModelSection, RunSpec
-from ..io._results import variable
+from ..foam import FoamParams, check_monotone, cyclic_test
+from ..io import ModelSection, RunSpec, variable
 from ..io._schema import ConfigError, Key, positive
 from ._address import Address, foam_addresses
 from ._base import Setup

@@ -9,12 +9,11 @@ import jax.numpy as jnp
 import numpy as np
 import xarray as xr
 
-from ..engine._model import G
-from ..foam._law import FoamParams, max_supported_stress
-from ..io._config import RunSpec
-from ..io._results import coords_for, unflatten, variable
+from ..engine import G
+from ..foam import FoamParams, max_supported_stress
+from ..io import RunSpec, coords_for, unflatten, variable
 from ..io._schema import ConfigError, Key, nonneg, positive
-from ..models._foam_block import FoamBlock
+from ..models import FoamBlock
 from ._address import Address, config_setter, leaf
 from ._base import point_values
 from ._foam import CYCLIC_KEYS, FoamModelSetup, cyclic_dataset, cyclic_raw, foam_from_spec

@@ -13,8 +13,7 @@ import numpy as np
 import xarray as xr
 
 from ..comfort import ROAD_CLASSES
-from ..io._config import RunSpec, parse_freqs
-from ..io._results import coords_for, unflatten, variable
+from ..io import RunSpec, coords_for, parse_freqs, unflatten, variable
 from ..io._schema import ConfigError, Key, nonneg, positive
 from ..models.human import (
     BODIES,

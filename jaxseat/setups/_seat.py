@@ -12,9 +12,7 @@ import jax.numpy as jnp
 import numpy as np
 import xarray as xr
 
-from ..io._config import ModelSection, RunSpec
-from ..io._results import unflatten, variable
-from ..io._schema import ConfigError
+from ..io import ConfigError, ModelSection, RunSpec, unflatten, variable
 from ..models.seat._model import SeatOccupant, output_names, output_units
 from ._address import Address
 from ._base import model_parameters, point_values

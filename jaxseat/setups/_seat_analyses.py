@@ -10,15 +10,14 @@ import jax.numpy as jnp
 import numpy as np
 import xarray as xr
 
-from ..engine._model import G, Harmonic
-from ..foam._law import FoamParams
-from ..io._config import RunSpec
-from ..io._results import coords_for, unflatten, variable
+from ..engine import G, Harmonic
+from ..foam import FoamParams
+from ..io import RunSpec, coords_for, unflatten, variable
 from ..io._schema import ConfigError, Key, nonneg, positive
-from ..models.seat._model import SeatOccupant
-from ..models.seat._statics import (
+from ..models.seat import (
     EquilibriumError,
     EquilibriumReport,
+    SeatOccupant,
     impulse_frequencies,
     linear_modes,
     seat_equilibrium,

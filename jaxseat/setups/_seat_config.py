@@ -17,11 +17,10 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from ..foam._law import FoamParams
-from ..io._config import ModelSection
+from ..foam import FoamParams
+from ..io import ModelSection
 from ..io._schema import ConfigError, Group, Key, check_keys, group_values, nonneg, positive, validate_value
-from ..models.seat import FLOOR_SHAPE_DIVISOR
-from ..models.seat._model import Occupant, Seat, SeatOccupant, initial_posture
+from ..models.seat import FLOOR_SHAPE_DIVISOR, Occupant, Seat, SeatOccupant, initial_posture
 from ._address import Address, config_setter, element, leaf
 from ._seat_extensions import (
     OCCUPANT_TABLES,

@@ -20,8 +20,8 @@ import jax.numpy as jnp
 import numpy as np
 import xarray as xr
 
-from ..io._results import variable
-from ..models.seat._model import SeatOccupant
+from ..io import variable
+from ..models.seat import SeatOccupant
 
 # Letters of the paper's figures (and of SeatOccupant.point_names) -> the names results use.
 POINT_NAMES = {

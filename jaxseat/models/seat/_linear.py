@@ -12,7 +12,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 from ...engine import lu_factor, lu_solve, solve_small
-from ...foam._law import prony_rate
+from ...foam import prony_rate
 
 
 def reduced_eigen(m_r, k_r):

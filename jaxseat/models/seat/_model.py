@@ -31,9 +31,8 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
-from ...engine import solve_bordered
-from ...engine._model import G, Harmonic
-from ...foam._law import FoamParams, prony_rate, table1
+from ...engine import G, Harmonic, solve_bordered
+from ...foam import FoamParams, prony_rate, table1
 from .._foam_contact import FoamContactModel
 from ._bodies import Occupant as Occupant
 from ._bodies import _f
