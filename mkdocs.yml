@@ -8,6 +8,7 @@ exclude_docs: |
 
 theme:
   name: material
+  font: false  # system fonts: the site needs no network
   features:
     - navigation.sections
     - navigation.top
@@ -55,7 +56,7 @@ markdown_extensions:
 
 extra_javascript:
   - javascripts/mathjax.js
-  - https://unpkg.com/mathjax@3/es5/tex-mml-chtml.js
+  - javascripts/tex-svg.js
 
 validation:
   nav:

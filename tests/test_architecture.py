@@ -190,6 +190,31 @@ def test_no_model_name_branches_outside_the_setups():
     assert not bad, "model-name branches outside jaxseat/setups: " + ", ".join(bad)
 
 
+def _private_imports_across_packages(graph=None) -> list[str]:
+    """Imports of another package's private module (``..io._schema``) instead of its __init__."""
+    bad = []
+    for name, targets in (GRAPH if graph is None else graph).items():
+        package = name if _is_package(name) else name.rpartition(".")[0]
+        for target, line in targets:
+            owner, _, leaf = target.rpartition(".")
+            inside = owner == package or package.startswith(owner + ".")  # its own, or its parent's
+            if leaf.startswith("_") and leaf != "__main__" and not inside:
+                bad.append(f"{name}:{line} imports {target}")
+    return bad
+
+
+def test_packages_import_each_other_through_their_inits():
+    """A package reaches another package only through its __init__ (its public names); its
+    private modules are its own (a subpackage's modules may use their parent's)."""
+    bad = _private_imports_across_packages()
+    assert not bad, "private imports across packages:\n" + "\n".join(bad)
+
+
+def test_the_private_import_detector_finds_one():
+    graph = {"jaxseat.setups._x": [("jaxseat.io._schema", 3), ("jaxseat.io", 4), ("jaxseat.setups._y", 5)]}
+    assert _private_imports_across_packages(graph) == ["jaxseat.setups._x:3 imports jaxseat.io._schema"]
+
+
 METHOD_NAMES = {"transient", "shooting", "harmonic_balance"}
 CONFIG_LAYER = ("io", "setups", "cli")  # where a sweep.method string becomes a solver object
 

@@ -11,8 +11,13 @@ window.MathJax = {
   },
 };
 
+// MathJax itself is vendored (javascripts/tex-svg.js, MathJax 3.2.2), so equations render offline.
+// Before MathJax has started, its own startup typesets the page.
 document$.subscribe(() => {
-  MathJax.startup.output.clearCache();
+  const output = MathJax.startup && MathJax.startup.output;
+  if (!output || !MathJax.typesetPromise) return;
+  if (output.clearFontCache) output.clearFontCache(); // SVG output
+  else if (output.clearCache) output.clearCache(); // CHTML output
   MathJax.typesetClear();
   MathJax.texReset();
   MathJax.typesetPromise();

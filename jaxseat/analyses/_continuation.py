@@ -20,8 +20,14 @@ import jax
 import numpy as np
 import xarray as xr
 
-from ..engine import Branch, ContinuationSettings, SteadyStateSettings, SteadyStateSolver, branch_events
-from ..engine._results import flag_meanings
+from ..engine import (
+    Branch,
+    ContinuationSettings,
+    SteadyStateSettings,
+    SteadyStateSolver,
+    branch_events,
+    flag_meanings,
+)
 from ..io import RunSpec, coords_for, unflatten, variable
 from ..setups import Setup
 from ._chunks import run_chunks

@@ -16,10 +16,17 @@ import jax.numpy as jnp
 import numpy as np
 import xarray as xr
 
-from ..engine import G, SteadyStateSettings, SteadyStateSolver, direction_labels, sweep_grid
-from ..engine._results import STEADY_STATE_STATUSES, flag_meanings
+from ..engine import (
+    STEADY_STATE_STATUSES,
+    G,
+    SteadyStateSettings,
+    SteadyStateSolver,
+    direction_labels,
+    flag_meanings,
+    sweep_grid,
+)
 from ..io import RunSpec, coords_for, unflatten, variable
-from ..setups._base import Setup, model_parameters, point_values
+from ..setups import Setup, model_parameters, point_values
 from ._chunks import run_chunks
 from ._continuation import branches
 from ._settings import steady_settings, steady_solver

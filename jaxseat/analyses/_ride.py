@@ -31,10 +31,16 @@ import numpy as np
 import xarray as xr
 
 from ..comfort import crest_factor, mtvv, rms, vdv, weighted
-from ..engine import SampledSignal, SteadyStateModel, SteadyStateSettings
-from ..engine._results import RIDE_STATUSES, Status, flag_meanings
+from ..engine import (
+    RIDE_STATUSES,
+    SampledSignal,
+    Status,
+    SteadyStateModel,
+    SteadyStateSettings,
+    flag_meanings,
+)
 from ..io import RunSpec, coords_for, unflatten, variable
-from ..setups._base import Setup, model_parameters, point_values
+from ..setups import Setup, model_parameters, point_values
 from ._chunks import run_chunks
 from ._ride_linear import linear_response
 from ._ride_signals import EXCITATION_UNITS, FloorSignals, floor_signals

@@ -21,8 +21,7 @@ from ..comfort import (
     synthesis_frequencies,
     synthesize,
 )
-from ..io import RunSpec, grid_points
-from ..io._signal_data import read_psd_csv, read_signal_csv, resample
+from ..io import RunSpec, grid_points, read_psd_csv, read_signal_csv, resample
 
 EXCITATION_UNITS = {"speed_kmh": "km/h", "scale": "1", "seed": "1"}
 

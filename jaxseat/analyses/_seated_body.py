@@ -32,7 +32,7 @@ from ..comfort import INPUT_CLASSES, input_spectrum, road_floor_psd, spectral_se
 from ..engine import SteadyStateModel
 from ..io import ConfigError, RunSpec, coords_for, parse_freqs, unflatten, variable
 from ..models.human import PRESET, REFERENCE_BODY_MASS, SeatedHuman, scaled_human
-from ..setups._base import Setup, model_parameters, point_values
+from ..setups import Setup, model_parameters, point_values
 from ._ride_linear import compiled_at_equilibrium, feedthrough, response_rows
 
 

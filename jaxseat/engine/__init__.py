@@ -25,11 +25,15 @@ from ._hb_solver import HarmonicBalance as HarmonicBalance
 from ._model import G as G
 from ._model import Harmonic as Harmonic
 from ._model import SteadyStateModel as SteadyStateModel
+from ._model import check_field as check_field
 from ._model import field_jacobian as field_jacobian
 from ._progress import NullProgress as NullProgress
 from ._progress import Progress as Progress
 from ._progress import TqdmProgress as TqdmProgress
+from ._results import RIDE_STATUSES as RIDE_STATUSES
+from ._results import STEADY_STATE_STATUSES as STEADY_STATE_STATUSES
 from ._results import Status as Status
+from ._results import flag_meanings as flag_meanings
 from ._shard import grid_sharding as grid_sharding
 from ._shard import n_devices as n_devices
 from ._shard import shard_leading as shard_leading
@@ -52,7 +56,7 @@ from ._steady_state import SteadyState as SteadyState
 from ._steady_state import SteadyStateSettings as SteadyStateSettings
 from ._steady_state import harmonic_coefficients as harmonic_coefficients
 from ._steady_state import integrate as integrate
-from ._steady_state import steady_state as steady_state
 from ._sweep import SOLVERS as SOLVERS
+from ._sweep import steady_state as steady_state
 from ._sweep import sweep as sweep
 from ._sweep import sweep_grid as sweep_grid

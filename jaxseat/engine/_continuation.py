@@ -1,4 +1,4 @@
-"""Pseudo-arclength continuation of periodic orbits in the excitation frequency (issue 5).
+"""Pseudo-arclength continuation of periodic orbits in the excitation frequency.
 
 Unknowns u = (y₀, f): the state at excitation phase 0 and the frequency (Hz). The period map is
 taken in phase time τ = f·t ∈ [0, 1], dy/dτ = F(τ/f, y; f)/f, so f enters as a parameter and

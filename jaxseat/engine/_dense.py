@@ -5,15 +5,14 @@ No LAPACK: jaxlib 0.10 runs a batched ``jnp.linalg.solve`` on CPU as LAPACK ``ge
 XLA's intra-op thread pool; when two such batched factorizations run at once (independent
 operations of one compiled program, e.g. a vmapped equation of motion inside an integrator) each
 waits for tasks queued behind the other, and on a 2-core machine the program deadlocks (every pool
-thread blocked in ``ParallelBatchMap``, no CPU used). OpenBLAS threads for n ≥ 33 also made each
-tiny factorization some 300× slower on a loaded 2-core machine.
+thread blocked in ``ParallelBatchMap``, no CPU used). OpenBLAS threads for n ≥ 33 also make tiny
+factorizations far slower on a loaded machine (docs: performance).
 
 Loops: a Python loop over the rows would grow the jaxpr as n² equations, traced again by every
 program that calls the equations of motion. A ``fori_loop`` keeps one body; ``unroll=True`` has
-XLA unroll it when lowering, which for the seat's 5–7 rows compiled faster and ran faster than the
-rolled loop (the seat's harmonic balance solve: compile 19.0 s against 23.5 s, run 38 ms against
-65 ms; ``benchmarks/compile.py``). Under ``vmap`` the loops batch; both differentiation modes go
-through them.
+XLA unroll it when lowering, which for the seat's 5–7 rows both compiles and runs faster than the
+rolled loop (figures in docs: performance, compile cost). Under ``vmap`` the loops batch; both
+differentiation modes go through them.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Periodic steady states by harmonic balance with alternating frequency–time evaluation (issue 12).
+"""Periodic steady states by harmonic balance with alternating frequency–time evaluation.
 
 Unknowns: the real Fourier coefficients of the model's whole first-order state y (coordinates,
 velocities, Prony states), Y = (Y₀, a₁..a_H, b₁..b_H) with y(τ) = Y₀ + Σ_k a_k cos kτ + b_k sin kτ

@@ -1,4 +1,4 @@
-"""Pseudo-arclength continuation of harmonic-balance orbits in the excitation frequency (issue 12).
+"""Pseudo-arclength continuation of harmonic-balance orbits in the excitation frequency.
 
 The same predictor–corrector as ``jaxseat.engine._continuation`` (and the same
 ``Branch`` result, so ``branch_events`` finds folds and

@@ -1,14 +1,14 @@
-"""The variables harmonic balance solves for: rates without jumps (issue 12).
+"""The variables harmonic balance solves for: rates without jumps.
 
 A foam element's Prony states obey ṡ = a·ε̇·[ε > 0] − α·s: the drive switches off at lift-off,
 so ṡ jumps wherever ε crosses 0 with ε̇ ≠ 0. Sampled at N phases (the balance's alternating
 frequency–time residual) the jump lands between samples, and the sampled contact intervals no
 longer integrate ε̇ to zero. For a slow (creep) term that error is multiplied by a/α, so the
 balance's mean Prony stress of an element that lifts off is wrong by orders of magnitude, and
-it jumps whenever a sample changes side: Newton then cycles (the seat at 0.1 g, 6–10 Hz, where
-the front cushion and the lower back lift off, never converged).
+it jumps whenever a sample changes side: Newton then cycles (in the original variables, the seat
+at 0.1 g, 6–10 Hz, where the front cushion and the lower back lift off, does not converge).
 
-The fix is a change of variables. With ε⁺ = max(ε, 0), dε⁺/dt = ε̇·[ε > 0], so
+Hence a change of variables. With ε⁺ = max(ε, 0), dε⁺/dt = ε̇·[ε > 0], so
 w = s − a·ε⁺ obeys ẇ = −α·s: continuous through lift-off. A model says which part of its state
 follows such a switched derivative through ``SteadyStateModel.rate_offset`` d(y) (a function
 of the coordinates only, zero in their rows; a contact damper puts one in the velocities' rows);

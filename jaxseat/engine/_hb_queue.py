@@ -1,8 +1,8 @@
 """Newton for many independent balances on a fixed pool of lanes (a work queue).
 
-Under ``vmap`` a Newton while loop runs until its slowest lane has converged: on the foam-block
-10⁴ grid the first pass averaged 4.6 iterations per point but every batch of 200 lanes ran to
-the 12-iteration limit, because some of its points never converge from the equilibrium. Here a
+Under ``vmap`` a Newton while loop runs until its slowest lane has converged: most points need a
+few iterations, but a batch that holds one point that never converges from the equilibrium runs to
+the iteration limit, and most batches of a grid hold one. Here a
 pool of K lanes takes one Newton iteration per loop step, and a lane whose point has converged
 (or failed, or reached the limit) writes its iterate out and takes the next point of the queue.
 The loop ends when the queue is empty and every lane has finished, so the work is the sum of the

@@ -46,7 +46,7 @@ from ._steady_state import (
     STATUS_OK,
     SteadyState,
     SteadyStateSettings,
-    _check_slot,
+    check_slot,
     harmonic_coefficients,
     integrate,
 )
@@ -189,7 +189,7 @@ def shooting(
     (``jax.grad``) with ``SteadyStateSettings(adjoint="recursive")``; the other pairing raises an
     error that names the setting (docs: gradients).
     """
-    _check_slot(y0, "shooting")
+    check_slot(y0, "shooting")
     if update not in ("newton", "broyden"):
         raise ValueError(f"shooting update = {update!r}; choose 'newton' or 'broyden'")
     if max_iterations is None:

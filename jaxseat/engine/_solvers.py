@@ -3,7 +3,7 @@ settings (static, with defaults), and its methods are what the sweeps, grids and
 so no code below the config layer tests a method name.
 
 - ``Transient``: integrate through the transient, then windows until two agree
-  (``steady_state``; its settings are the transient fields of ``SteadyStateSettings``).
+  (``transient_steady_state``; its settings are the transient fields of ``SteadyStateSettings``).
 - ``Shooting``: Newton (or Broyden) on the period map, with Floquet multipliers (``shooting``).
 - ``HarmonicBalance`` (``jaxseat.engine``'s harmonic-balance module): Newton on the Fourier
   coefficients of the orbit.
@@ -26,7 +26,7 @@ from ._continuation import continuation
 from ._model import Harmonic, SteadyStateModel
 from ._progress import report_step
 from ._shooting import orbit_steady_state, shooting
-from ._steady_state import STATUS_OK, SteadyState, SteadyStateSettings, steady_state
+from ._steady_state import STATUS_OK, SteadyState, SteadyStateSettings, transient_steady_state
 
 DIRECTIONS = ("independent", "up", "down", "both")
 
@@ -112,13 +112,13 @@ class SteadyStateSolver(eqx.Module):
 
 class Transient(SteadyStateSolver):
     """Integrate through the transient, then analysis windows until two successive ones agree
-    (``steady_state``). Its settings are the transient and window fields of
+    (``transient_steady_state``). Its settings are the transient and window fields of
     ``SteadyStateSettings``; it has none of its own."""
 
     name: ClassVar[str] = "transient"
 
     def point(self, model, drive, y0, settings, aux, continuing=False) -> SteadyState:
-        return steady_state(model, drive, y0, settings, aux, continuing=continuing)
+        return transient_steady_state(model, drive, y0, settings, aux, continuing=continuing)
 
 
 class Shooting(SteadyStateSolver):

@@ -176,7 +176,7 @@ def _is_mode_error(e: Exception, words: str) -> bool:
     return words in str(e)
 
 
-def _check_slot(y0, where: str) -> None:
+def check_slot(y0, where: str) -> None:
     if isinstance(y0, SteadyStateSettings):
         raise TypeError(
             f"{where}(model, drive, settings): the third argument is y0 (the start state); "
@@ -249,25 +249,13 @@ def harmonic_coefficients(x: Float[Array, "M n_out"], samples_per_cycle: int, ha
     return ((weight * basis) @ x.astype(basis.dtype)).T
 
 
-def steady_state(
-    model: SteadyStateModel,
-    drive: Harmonic,
-    y0: Float[Array, " n"] | None = None,
-    settings: SteadyStateSettings | None = None,
-    aux=None,
-    *,
-    continuing=False,
-) -> SteadyState:
-    """Periodic steady state of ``model`` under ``drive`` starting from ``y0`` (default: equilibrium).
-
-    ``continuing`` (bool, may be traced) selects the shorter continuation transient.
-    Differentiable in forward mode (``jax.jacfwd``, ``jax.jvp``) with the default settings;
-    ``jax.grad`` raises a ValueError that names the alternatives (docs: gradients).
+def transient_steady_state(model: SteadyStateModel, drive: Harmonic, y0, settings, aux, continuing=False):
+    """Periodic steady state of ``model`` under ``drive`` by the transient method (``Transient``;
+    ``steady_state`` is the public entry), from ``y0`` (None: the equilibrium) with the model's
+    prepared ``aux``. ``continuing`` (bool, may be traced) selects the shorter continuation
+    transient. Differentiable in forward mode (``jax.jacfwd``, ``jax.jvp``) with the default
+    settings; ``jax.grad`` raises a ValueError that names the alternatives (docs: gradients).
     """
-    _check_slot(y0, "steady_state")
-    settings = SteadyStateSettings() if settings is None else settings
-    if aux is None:
-        aux = model.prepare()
     y_eq = model.initial_state(aux)
     y0 = y_eq if y0 is None else y0
     f = drive.freq_hz

@@ -15,13 +15,37 @@ import equinox as eqx
 from jaxtyping import Array, Float
 
 from ._hb_solver import HarmonicBalance
-from ._model import SteadyStateModel
+from ._model import Harmonic, SteadyStateModel
 from ._progress import Progress, progress_token
 from ._solvers import Shooting, SteadyStateSolver, Transient
-from ._steady_state import SteadyState, SteadyStateSettings
+from ._steady_state import SteadyState, SteadyStateSettings, check_slot
 
 # Solver classes by name: what a config's ``sweep.method`` names (the config layer's one table).
 SOLVERS: dict[str, type[SteadyStateSolver]] = {c.name: c for c in (Transient, Shooting, HarmonicBalance)}
+
+
+def steady_state(
+    model: SteadyStateModel,
+    drive: Harmonic,
+    y0: Float[Array, " n"] | None = None,
+    settings: SteadyStateSettings | None = None,
+    aux=None,
+    *,
+    continuing=False,
+    solver: SteadyStateSolver | None = None,
+) -> SteadyState:
+    """One periodic steady state of ``model`` under ``drive`` by ``solver`` (default
+    ``Transient()``; or ``Shooting()``, ``HarmonicBalance()``), started from ``y0`` (default the
+    static equilibrium; harmonic balance starts from the linear response). ``continuing`` (bool,
+    may be traced): ``y0`` is the previous point of a sweep (the transient method's shorter
+    transient). Differentiable in forward mode with the default settings; for reverse mode see
+    the docs (gradients).
+    """
+    check_slot(y0, "steady_state")
+    settings = SteadyStateSettings() if settings is None else settings
+    aux = model.prepare() if aux is None else aux
+    solver = Transient() if solver is None else solver
+    return solver.point(model, drive, y0, settings, aux, continuing=continuing)
 
 
 def sweep(

@@ -22,8 +22,7 @@ from jaxtyping import Array, Float
 
 from ..analyses import apparent_mass, transmissibility
 from ..io import ConfigError, RunSpec, read_biodynamic_data, reference_data_path, validate_biodynamic_table
-from ..setups import get_setup, load_config
-from ..setups._base import Setup, model_parameters, point_values
+from ..setups import Setup, get_setup, load_config, model_parameters, point_values
 from ._fit import (
     FitResult,
     _address_table,

@@ -15,7 +15,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
-from ..engine._model import G, Harmonic, check_field
+from ..engine import G, Harmonic, check_field
 from ..foam import FoamParams, elastic_stress, prony_rate, table1, tangent_modulus, total_stress
 from ._foam_contact import FoamContactModel
 

@@ -12,7 +12,7 @@ stages (``_calibration_setup``):
 engine (``jaxseat.run`` at 0.02 g, up sweep 2-16 Hz in 0.25 Hz steps, for the calibrated and the
 default seat) and writes ``<out_dir>/seat_calibration.{md,json,png}`` (prose from the templates
 of ``_calibration_prose``). Called by ``experiments/calibrate_seat.py`` and by
-``jaxseat reproduce --with-fits``. About 4-8 min on 2 CPU cores.
+``jaxseat reproduce --with-fits``.
 """
 
 from __future__ import annotations

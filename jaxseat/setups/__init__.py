@@ -7,6 +7,7 @@ themselves here; add a model with ``register_setup`` (see the docs: extending ja
 from ._address import Address as Address
 from ._address import foam_addresses as foam_addresses
 from ._base import Setup as Setup
+from ._base import model_parameters as model_parameters
 from ._base import point_values as point_values
 from ._foam import FoamModelSetup as FoamModelSetup
 from ._foam import FoamSetup as FoamSetup

@@ -17,8 +17,7 @@ import numpy as np
 import xarray as xr
 
 from ..engine import SteadyStateModel
-from ..io import ModelSection, RunSpec, grid_points, variable
-from ..io._schema import ConfigError, section
+from ..io import ConfigError, ModelSection, RunSpec, grid_points, section, variable
 from ._address import Address
 
 

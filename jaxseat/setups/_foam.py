@@ -8,8 +8,7 @@ import numpy as np
 import xarray as xr
 
 from ..foam import FoamParams, check_monotone, cyclic_test
-from ..io import ModelSection, RunSpec, variable
-from ..io._schema import ConfigError, Key, positive
+from ..io import ConfigError, Key, ModelSection, RunSpec, positive, variable
 from ._address import Address, foam_addresses
 from ._base import Setup
 

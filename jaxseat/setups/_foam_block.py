@@ -11,8 +11,7 @@ import xarray as xr
 
 from ..engine import G
 from ..foam import FoamParams, max_supported_stress
-from ..io import RunSpec, coords_for, unflatten, variable
-from ..io._schema import ConfigError, Key, nonneg, positive
+from ..io import ConfigError, Key, RunSpec, coords_for, nonneg, positive, unflatten, variable
 from ..models import FoamBlock
 from ._address import Address, config_setter, leaf
 from ._base import point_values

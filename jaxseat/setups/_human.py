@@ -13,8 +13,7 @@ import numpy as np
 import xarray as xr
 
 from ..comfort import ROAD_CLASSES
-from ..io import RunSpec, coords_for, parse_freqs, unflatten, variable
-from ..io._schema import ConfigError, Key, nonneg, positive
+from ..io import ConfigError, Key, RunSpec, coords_for, nonneg, parse_freqs, positive, unflatten, variable
 from ..models.human import (
     BODIES,
     JOINTS,

@@ -6,8 +6,7 @@ import copy
 import tomllib
 from pathlib import Path
 
-from ..io._config import GENERIC_SECTIONS, RunSpec, analysis_kind, assemble_spec
-from ..io._schema import ConfigError, suggest
+from ..io import GENERIC_SECTIONS, ConfigError, RunSpec, analysis_kind, assemble_spec, suggest
 from ._base import Setup
 
 _SETUPS: dict[str, Setup] = {}

@@ -13,7 +13,7 @@ import numpy as np
 import xarray as xr
 
 from ..io import ConfigError, ModelSection, RunSpec, unflatten, variable
-from ..models.seat._model import SeatOccupant, output_names, output_units
+from ..models.seat import SeatOccupant, output_names, output_units
 from ._address import Address
 from ._base import model_parameters, point_values
 from ._foam import FoamModelSetup, foam_from_spec

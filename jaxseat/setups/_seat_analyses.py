@@ -12,8 +12,7 @@ import xarray as xr
 
 from ..engine import G, Harmonic
 from ..foam import FoamParams
-from ..io import RunSpec, coords_for, unflatten, variable
-from ..io._schema import ConfigError, Key, nonneg, positive
+from ..io import ConfigError, Key, RunSpec, coords_for, nonneg, positive, unflatten, variable
 from ..models.seat import (
     EquilibriumError,
     EquilibriumReport,

@@ -18,8 +18,17 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..foam import FoamParams
-from ..io import ModelSection
-from ..io._schema import ConfigError, Group, Key, check_keys, group_values, nonneg, positive, validate_value
+from ..io import (
+    ConfigError,
+    Group,
+    Key,
+    ModelSection,
+    check_keys,
+    group_values,
+    nonneg,
+    positive,
+    validate_value,
+)
 from ..models.seat import FLOOR_SHAPE_DIVISOR, Occupant, Seat, SeatOccupant, initial_posture
 from ._address import Address, config_setter, element, leaf
 from ._seat_extensions import (

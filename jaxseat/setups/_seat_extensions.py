@@ -18,7 +18,7 @@ from typing import Any
 import equinox as eqx
 import jax.numpy as jnp
 
-from ..io._schema import ConfigError, Key, Table, nonneg, positive, table_values
+from ..io import ConfigError, Key, Table, nonneg, positive, table_values
 from ..models.seat import (
     BACK_PIVOT_PARAMETERS,
     HEAD_PARAMETERS,

@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-from ..io._config import GENERIC_SECTIONS
-from ..io._schema import schema_rows
+from ..io import GENERIC_SECTIONS, schema_rows
 from ._registry import get_setup, setup_names
 
 

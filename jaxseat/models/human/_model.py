@@ -23,8 +23,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Complex, Float
 
-from ...engine import Harmonic, SteadyStateModel, solve_small
-from ...engine._model import G, check_field
+from ...engine import G, Harmonic, SteadyStateModel, check_field, solve_small
 from ._softening import SOFT_JOINTS, SOFTENING_PRESET, softening_factor, softening_rate
 
 BODIES = ("pelvis", "viscera", "upper_body", "head")

@@ -20,10 +20,10 @@ k₀·(1 + δ_rms²/δ₀²)^(−p/2): the stiffness falls as δ_rms^(−p) abov
 
 Why a running mean square and not an instantaneous law F(δ) = k₀·δ·(1 + (δ/δ₀)²)^(−p/2): that
 law's tangent changes within |δ| ≲ δ₀ ≪ A, a spike in each half period that harmonic balance
-must resolve. Measured with the same four-level sweep (56 frequencies, δ₀ = 0.1 mm): at
-H = 8, 66 of 224 points failed the period check (defect up to 0.011); at H = 24 and 128 samples
-all passed, in 150 s per sweep. People show little harmonic distortion at a given level, and the
-r.m.s. form needs no high harmonics (H = 4 and 16 samples agree with H = 8 and 64 to 1e-10).
+must resolve. In a four-level sweep (56 frequencies, δ₀ = 0.1 mm) at H = 8, 66 of 224 points
+failed the period check (defect up to 0.011); only at H = 24 and 128 samples did all pass.
+People show little harmonic distortion at a given level, and the r.m.s. form needs no high
+harmonics (H = 4 and 16 samples agree with H = 8 and 64 to 1e-10).
 With the same parameters (γ = 2.16, p = 0.30, δ₀ = 0.1 mm) the instantaneous law's resonances at
 H = 24 are 5.9, 5.3, 4.6, 3.9 Hz and the r.m.s. form's 6.0, 5.5, 4.8, 4.1 Hz: both follow the trend
 once fitted.

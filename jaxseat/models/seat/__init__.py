@@ -15,6 +15,8 @@ from ._model import Occupant as Occupant
 from ._model import Seat as Seat
 from ._model import SeatOccupant as SeatOccupant
 from ._model import initial_posture as initial_posture
+from ._model import output_names as output_names
+from ._model import output_units as output_units
 from ._model import reduced_eigen as reduced_eigen
 from ._model import shin_angle_on_floor as shin_angle_on_floor
 from ._params import BACK_PIVOT_PARAMETERS as BACK_PIVOT_PARAMETERS

@@ -1,0 +1,44 @@
+"""Solver objects: one steady-state entry point, three methods that must agree, and the fields each
+fills (``stats``). Sweeps by each solver object are checked against each other in
+tests/test_harmonic_balance.py and tests/test_shooting.py."""
+
+import jax
+import numpy as np
+import pytest
+
+import jaxseat
+from jaxseat.engine import SOLVERS
+
+BLOCK = jaxseat.FoamBlock(mass=2.5, damping=15.0)
+SOLVER_OBJECTS = (jaxseat.Transient(), jaxseat.Shooting(), jaxseat.HarmonicBalance(harmonics=3, samples=16))
+
+
+def test_the_three_solvers_give_the_same_steady_state():
+    """Transient integration, shooting and harmonic balance are independent methods: at 3.5 Hz,
+    0.01 g (near the block's resonance) their harmonic-1 displacements agree to 1e-6 relative (the
+    transient method's window test is 1e-4, its integrator's rtol 1e-8). Jitted: an eager call
+    compiles each of its loops apart (7-12 s against 3-8 s)."""
+    drive = jaxseat.Harmonic(3.5, 0.01 * jaxseat.G)
+    settings = jaxseat.SteadyStateSettings(harmonics=1)
+    amps = {}
+    for solver in SOLVER_OBJECTS:
+        ss = jax.jit(lambda s=solver: jaxseat.steady_state(BLOCK, drive, settings=settings, solver=s))()
+        assert int(ss.status) == jaxseat.STATUS_OK, solver
+        amps[solver.name] = complex(ss.coeffs[0, 1])
+        for field in ("floquet_max", "hb_residual", "period_defect"):
+            filled = bool(np.isfinite(getattr(ss, field)))
+            assert filled == (field in solver.stats), (solver.name, field)
+    ref = amps["shooting"]
+    for name, a in amps.items():
+        assert abs(a - ref) <= 1e-6 * abs(ref), (name, a, ref)
+
+
+def test_solver_names_are_the_config_methods_and_settings_are_checked():
+    assert set(SOLVERS) == {"transient", "shooting", "harmonic_balance"}
+    assert all(SOLVERS[s.name] is type(s) for s in SOLVER_OBJECTS)
+    with pytest.raises(ValueError, match="shooting update"):
+        jaxseat.Shooting(update="secant")
+    with pytest.raises(ValueError, match=r"harmonic_balance\.floquet = 'eig' must be one of"):
+        jaxseat.HarmonicBalance(floquet="eig")
+    with pytest.raises(ValueError, match="cannot trace a branch"):
+        jaxseat.Transient().branch(BLOCK, 0.1, 2.0, 4.0, jaxseat.SteadyStateSettings(), None)
