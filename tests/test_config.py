@@ -165,6 +165,27 @@ def test_harmonic_balance_table_reaches_the_settings():
     assert steady_solver(load_config(with_("sweep.method", "transient"))) == jaxseat.Transient()
 
 
+def test_shooting_table_reaches_the_solver_and_belongs_to_its_method():
+    """[shooting] sets the Shooting solver's fields; it is refused with another method, and for a
+    continuation branch (whose corrector is set in [continuation])."""
+    from jaxseat.analyses import steady_solver
+
+    cfg = with_("sweep.method", "shooting")
+    cfg["shooting"] = {"tol": 1e-9, "update": "newton"}
+    assert steady_solver(load_config(cfg)) == jaxseat.Shooting(tol=1e-9, update="newton")
+    cfg["shooting"] = {"update": "secant"}
+    with pytest.raises(ConfigError, match=r"'shooting\.update' must be one of"):
+        load_config(cfg)
+    cfg = with_("sweep.method", "transient")
+    cfg["shooting"] = {"tol": 1e-9}
+    with pytest.raises(ConfigError, match="section 'shooting' applies only with sweep.method = 'shooting'"):
+        load_config(cfg)
+    cfg = with_("sweep.direction", "continuation")
+    cfg["shooting"] = {"tol": 1e-9}
+    with pytest.raises(ConfigError, match=r"corrector is set in \[continuation\]"):
+        load_config(cfg)
+
+
 @pytest.mark.parametrize(
     "key,value,match",
     [

@@ -36,7 +36,7 @@ def test_the_three_solvers_give_the_same_steady_state():
 def test_solver_names_are_the_config_methods_and_settings_are_checked():
     assert set(SOLVERS) == {"transient", "shooting", "harmonic_balance"}
     assert all(SOLVERS[s.name] is type(s) for s in SOLVER_OBJECTS)
-    with pytest.raises(ValueError, match="shooting update"):
+    with pytest.raises(ValueError, match=r"shooting\.update = 'secant' must be one of"):
         jaxseat.Shooting(update="secant")
     with pytest.raises(ValueError, match=r"harmonic_balance\.floquet = 'eig' must be one of"):
         jaxseat.HarmonicBalance(floquet="eig")

@@ -25,7 +25,7 @@ def continuation_settings(spec: RunSpec) -> ContinuationSettings:
 def steady_solver(spec: RunSpec) -> SteadyStateSolver:
     """The run's solver object (``sweep.method``), with its settings section (e.g.
     ``[harmonic_balance]``) as its fields."""
-    try:  # the config holds a [harmonic_balance] table only where sweep.method names it
-        return SOLVERS[spec.method](**spec.harmonic_balance)
+    try:  # the method's own section, validated by the config layer
+        return SOLVERS[spec.method](**spec.solver_settings)
     except ValueError as e:
         raise ConfigError(str(e)) from None

@@ -23,6 +23,7 @@ import jax
 import jax.numpy as jnp
 
 from ._continuation import continuation
+from ._fields import check_settings, one_of, positive, setting
 from ._model import Harmonic, SteadyStateModel
 from ._progress import report_step
 from ._shooting import orbit_steady_state, shooting
@@ -140,13 +141,19 @@ class Shooting(SteadyStateSolver):
 
     name: ClassVar[str] = "shooting"
     stats: ClassVar[tuple[str, ...]] = ("floquet_max",)
-    tol: float = eqx.field(static=True, default=1e-10)
-    update: str = eqx.field(static=True, default="broyden")
+    tol: float = setting(1e-10, "relative", "> 0", positive, "period-map residual, relative to 1 + |y0|")
+    update: str = setting(
+        "broyden",
+        "",
+        *one_of(("broyden", "newton")),
+        "Jacobian: one monodromy then secant updates, or one per step",
+    )
     max_iterations: int | None = eqx.field(static=True, default=None)
 
     def __check_init__(self):
-        if self.update not in ("newton", "broyden"):
-            raise ValueError(f"shooting update = {self.update!r}; choose 'newton' or 'broyden'")
+        check_settings(self, "shooting")
+        if self.max_iterations is not None and self.max_iterations < 1:
+            raise ValueError(f"shooting.max_iterations = {self.max_iterations} must be >= 1 (or None)")
 
     def _solve(self, model, drive, y0, settings, aux, **kw):
         retry = math.ceil(settings.transient_cycles)

@@ -19,7 +19,7 @@ import tomli_w
 from ..comfort import INPUT_CLASSES, ROAD_CLASSES
 from ..engine import BUCKETS, DIRECTIONS, SteadyStateSettings
 from ..foam import DEFAULT_STRAIN_MAX, TABLE1_A, TABLE1_ALPHA, TABLE1_K
-from ._methods import CONTINUATION_KEYS, HARMONIC_BALANCE_KEYS, METHODS, harmonic_balance_section
+from ._methods import CONTINUATION_KEYS, HARMONIC_BALANCE_KEYS, METHODS, SHOOTING_KEYS, solver_section
 from ._schema import (
     ConfigError,
     Key,
@@ -161,6 +161,7 @@ GENERIC_SECTIONS = {
     "run": RUN_KEYS,
     "fit": FIT_KEYS,
     "harmonic_balance": HARMONIC_BALANCE_KEYS,
+    "shooting": SHOOTING_KEYS,
 }
 
 
@@ -203,7 +204,7 @@ class RunSpec:
     method: str = "transient"  # sweep.method
     continuation: dict[str, Any] = field(default_factory=dict)  # the [continuation] table, resolved
     excitation: dict[str, Any] = field(default_factory=dict)  # the [excitation] table, resolved
-    harmonic_balance: dict[str, Any] = field(default_factory=dict)  # resolved, when sweep.method uses it
+    solver_settings: dict[str, Any] = field(default_factory=dict)  # the sweep.method's own section, resolved
 
     def toml(self) -> str:
         """The resolved configuration (defaults filled in) as TOML text."""
@@ -450,9 +451,9 @@ def assemble_spec(
     }
     if sweep["direction"] == "continuation":
         raw["continuation"] = continuation
-    hb = harmonic_balance_section(cfg, sweep["method"], sweep["harmonics"])
-    if hb:
-        raw["harmonic_balance"] = hb
+    solver_tab = solver_section(cfg, sweep["method"], sweep["harmonics"], sweep["direction"])
+    if solver_tab:
+        raw[sweep["method"]] = solver_tab
     if analysis in sections:
         raw[analysis] = sections[analysis]
     return RunSpec(
@@ -474,5 +475,5 @@ def assemble_spec(
         method=sweep["method"],
         continuation=continuation if sweep["direction"] == "continuation" else {},
         excitation=excitation,
-        harmonic_balance=hb,
+        solver_settings=solver_tab,
     )

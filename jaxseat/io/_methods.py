@@ -4,23 +4,36 @@ from __future__ import annotations
 
 from typing import Any
 
-from ..engine import SOLVERS, ContinuationSettings, HarmonicBalance
+from ..engine import SOLVERS, ContinuationSettings, HarmonicBalance, Shooting
 from ._schema import ConfigError, keys_of, section
 
 METHODS = tuple(SOLVERS)  # the solvers a config names in sweep.method
 CONTINUATION_KEYS = keys_of(ContinuationSettings)
 HARMONIC_BALANCE_KEYS = keys_of(HarmonicBalance)
+SHOOTING_KEYS = keys_of(Shooting)
+# The solvers with a config section of their own: the section is named as sweep.method names them.
+SOLVER_KEYS = {"harmonic_balance": HARMONIC_BALANCE_KEYS, "shooting": SHOOTING_KEYS}
 
 
-def harmonic_balance_section(cfg: dict, method: str, harmonics: int) -> dict[str, Any]:
-    """The validated ``[harmonic_balance]`` table (empty unless ``sweep.method`` uses it)."""
-    if method != "harmonic_balance":
-        if "harmonic_balance" in cfg:
+def solver_section(cfg: dict, method: str, harmonics: int, direction: str) -> dict[str, Any]:
+    """The validated settings table of the run's solver (``[harmonic_balance]``, ``[shooting]``;
+    empty for a solver without one): the fields of its solver object."""
+    for name in SOLVER_KEYS:
+        if name in cfg and name != method:
             raise ConfigError(
-                "config section 'harmonic_balance' applies only with sweep.method = 'harmonic_balance', "
-                f"got {method!r}"
+                f"config section '{name}' applies only with sweep.method = '{name}', got {method!r}"
+            )
+    if method == "shooting" and direction == "continuation":
+        if "shooting" in cfg:
+            raise ConfigError(
+                "config section 'shooting' sets the sweeps' shooting; a continuation branch's corrector "
+                "is set in [continuation]: move the keys there or drop the section"
             )
         return {}
+    if method not in SOLVER_KEYS:
+        return {}
+    if method == "shooting":
+        return section(cfg, "shooting", SHOOTING_KEYS)
     hb = section(cfg, "harmonic_balance", HARMONIC_BALANCE_KEYS)
     if hb["harmonics"] < harmonics:
         raise ConfigError(
