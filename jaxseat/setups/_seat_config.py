@@ -10,6 +10,7 @@ are not published in the seed paper (see the docs: model/seat).
 from __future__ import annotations
 
 import functools
+import inspect
 import math
 from typing import Any
 
@@ -43,15 +44,34 @@ from ._seat_extensions import (
 SEGMENTS = ("torso", "femur", "shin")
 DEG = math.pi / 180.0
 
+
+def _model_default(field: str):
+    """The model's own default of a config parameter's field (``seat.<Seat field>`` or a
+    SeatOccupant / Occupant field, from the constructor's signature): each seat number is
+    written once, in the model."""
+    owner, _, name = field.rpartition(".")
+    cls = {"seat": Seat, "occupant": Occupant, "": SeatOccupant}[owner]
+    return inspect.signature(cls.__init__).parameters[name].default
+
+
+def _group(fields: dict, unit: str, check, rule: str, doc: str) -> Group:
+    """A seat group whose defaults are the model's (angles in degrees, as the config gives them)."""
+    to_unit = (lambda x: round(x / DEG, 10)) if unit == "deg" else float
+    return Group({k: to_unit(_model_default(f)) for k, f in fields.items()}, unit, check, rule, doc, fields)
+
+
+def _segments(name: str, unit: str, check, rule: str, doc: str) -> Group:
+    """An occupant group: one value per segment, the defaults the Occupant's own."""
+    return Group(dict(zip(SEGMENTS, _model_default(f"occupant.{name}"), strict=True)), unit, check, rule, doc)
+
+
 # Occupant groups: one value per segment; the field is the Occupant array of the group's name.
 OCCUPANT_GROUPS = {
-    "mass": Group(dict(torso=34.138, femur=17.844, shin=7.948), "kg", positive, "> 0", "segment masses"),
-    "inertia": Group(
-        dict(torso=1.3927, femur=0.3352, shin=0.1973), "kg m^2", positive, "> 0", "moments of inertia"
-    ),
-    "length": Group(dict(torso=0.6223, femur=0.5334, shin=0.4572), "m", positive, "> 0", "segment lengths"),
-    "com_fraction": Group(
-        dict(torso=0.45, femur=0.433, shin=0.433),
+    "mass": _segments("mass", "kg", positive, "> 0", "segment masses"),
+    "inertia": _segments("inertia", "kg m^2", positive, "> 0", "moments of inertia"),
+    "length": _segments("length", "m", positive, "> 0", "segment lengths"),
+    "com_fraction": _segments(
+        "com_fraction",
         "1",
         lambda x: 0 < x < 1,
         "in (0, 1)",
@@ -60,62 +80,66 @@ OCCUPANT_GROUPS = {
 }
 # The occupant section: the per-segment groups, or ``body``; optionally ``head``.
 OCCUPANT_KEYS = {**OCCUPANT_GROUPS, **OCCUPANT_TABLES}
-# Seat groups; ``fields``: the model field each sub key sets (``seat.<Seat field>`` or a
-# SeatOccupant field).
+# Seat groups; their fields: the model field each sub key sets (``seat.<Seat field>`` or a
+# SeatOccupant field), whose default is the group's.
 SEAT_GROUPS = {
-    "foam_thickness": Group(
-        dict(bottom=0.05, back=0.05),
+    "foam_thickness": _group(
+        dict(bottom="seat.foam_thickness_bottom", back="seat.foam_thickness_back"),
         "m",
         positive,
         "> 0",
         "assumed: free foam thickness of the cushions",
-        dict(bottom="seat.foam_thickness_bottom", back="seat.foam_thickness_back"),
     ),
-    "area": Group(
-        dict(bottom=0.116129, back=0.069677),
-        "m^2",
-        positive,
-        "> 0",
-        "loaded cushion areas",
-        dict(bottom="seat.area_bottom", back="seat.area_back"),
+    "area": _group(
+        dict(bottom="seat.area_bottom", back="seat.area_back"), "m^2", positive, "> 0", "loaded cushion areas"
     ),
-    "angles": Group(
-        dict(seat_pan=4.0, seat_back=110.0, floor_pan=40.0),
+    "angles": _group(
+        dict(seat_pan="seat.seat_pan_angle", seat_back="seat.seat_back_angle", floor_pan="seat.floor_angle"),
         "deg",
         lambda x: -90 < x < 180,
         "in (-90, 180)",
         "seat-pan, seat-back and floor-pan angles",
-        dict(seat_pan="seat.seat_pan_angle", seat_back="seat.seat_back_angle", floor_pan="seat.floor_angle"),
     ),
-    "mu": Group(
-        dict(bottom=0.25, back=0.25, floor=0.25),
+    "mu": _group(
+        dict(bottom="seat.mu_bottom", back="seat.mu_back", floor="seat.mu_floor"),
         "1",
         nonneg,
         ">= 0",
         "friction coefficients",
-        dict(bottom="seat.mu_bottom", back="seat.mu_back", floor="seat.mu_floor"),
     ),
-    "floor": Group(
-        dict(corner_x=0.899, depth=0.163),
+    "floor": _group(
+        dict(corner_x="seat.floor_corner_x", depth="seat.floor_depth"),
         "m",
         positive,
         "> 0",
         "floor-pan corner position and depth",
-        dict(corner_x="seat.floor_corner_x", depth="seat.floor_depth"),
     ),
-    "baumgarte": Group(
-        dict(a=20.0, b=20.0),
+    "baumgarte": _group(
+        dict(a="baumgarte_a", b="baumgarte_b"),
         "1/s",
         positive,
         "> 0",
         "assumed: Baumgarte rates of the floor-pan constraint",
-        dict(a="baumgarte_a", b="baumgarte_b"),
     ),
 }
+SCALAR_FIELDS = {
+    "damping": "seat.damping",
+    "viscoelastic": "viscoelastic",
+    "slip_velocity": "seat.slip_velocity",
+}
 SEAT_SCALARS = {
-    "damping": Key("grid_float", 40.0, "N s/m", nonneg, ">= 0", "damper per foam element"),
-    "viscoelastic": Key("grid_bool", True, "1", doc="keep the Prony terms"),
-    "slip_velocity": Key("grid_float", 0.01, "m/s", positive, "> 0", "friction regularization speed"),
+    "damping": Key(
+        "grid_float", _model_default("seat.damping"), "N s/m", nonneg, ">= 0", "damper per foam element"
+    ),
+    "viscoelastic": Key("grid_bool", _model_default("viscoelastic"), "1", doc="keep the Prony terms"),
+    "slip_velocity": Key(
+        "grid_float",
+        _model_default("seat.slip_velocity"),
+        "m/s",
+        positive,
+        "> 0",
+        "friction regularization speed",
+    ),
     "friction": Key(
         "str",
         "none",
@@ -125,11 +149,6 @@ SEAT_SCALARS = {
         "friction law at the cushions",
     ),
     "floor_friction": Key("bool", False, "", doc="Coulomb friction at the foot"),
-}
-SCALAR_FIELDS = {
-    "damping": "seat.damping",
-    "viscoelastic": "viscoelastic",
-    "slip_velocity": "seat.slip_velocity",
 }
 FITTED_SCALARS = ("damping", "slip_velocity")
 # Non-scalar seat keys: assumed profile depth polynomials h(s) (ascending powers of s, m) and element
