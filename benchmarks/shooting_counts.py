@@ -76,13 +76,13 @@ def _one_way_counts(model, accel, freqs, settings: jaxseat.SteadyStateSettings) 
         )
 
     first = orbit_at(freqs[0], y_eq)
-    ok0 = (first.status == jaxseat.STATUS_OK) & first.converged
+    ok0 = (first.status == jaxseat.Status.OK) & first.converged
     carry0 = (jnp.where(ok0, first.y0, y_eq), first.monodromy)
 
     def step(carry, f):
         y, mono = carry
         orbit = orbit_at(f, y, mono)
-        ok = (orbit.status == jaxseat.STATUS_OK) & orbit.converged
+        ok = (orbit.status == jaxseat.Status.OK) & orbit.converged
         return (jnp.where(ok, orbit.y0, y_eq), jnp.where(ok, orbit.monodromy, mono)), _counts(orbit)
 
     _, rest = jax.lax.scan(step, carry0, freqs[1:])

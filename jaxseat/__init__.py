@@ -8,11 +8,7 @@ from importlib.metadata import version as _version
 
 from .analyses import run as run
 from .engine import DIRECTIONS as DIRECTIONS
-from .engine import STATUS_MAX_STEPS as STATUS_MAX_STEPS
 from .engine import STATUS_MEANINGS as STATUS_MEANINGS
-from .engine import STATUS_NONFINITE as STATUS_NONFINITE
-from .engine import STATUS_OK as STATUS_OK
-from .engine import STATUS_SOLVER_FAILED as STATUS_SOLVER_FAILED
 from .engine import Branch as Branch
 from .engine import ContinuationSettings as ContinuationSettings
 from .engine import G as G

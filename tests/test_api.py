@@ -89,8 +89,8 @@ def test_failed_point_is_flagged_and_rest_returned():
     }
     ds = jaxseat.run(cfg)
     status = ds["status"].values
-    assert (status[..., 0] == 0).all() and (status[..., -1] == jaxseat.STATUS_MAX_STEPS).any()
-    assert (status == jaxseat.STATUS_MAX_STEPS).any() and (status == 0).any()
+    assert (status[..., 0] == 0).all() and (status[..., -1] == jaxseat.Status.MAX_STEPS).any()
+    assert (status == jaxseat.Status.MAX_STEPS).any() and (status == 0).any()
     assert np.isnan(ds["amplitude"].values[status != 0]).all()
     assert np.isfinite(ds["amplitude"].values[status == 0]).all()
 

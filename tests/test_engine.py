@@ -129,7 +129,7 @@ def linear_sweep():
 @pytest.mark.parametrize("i", range(len(LIN_FREQS)))
 def test_linear_frf_amplitude_and_phase(linear_sweep, i):
     out = linear_sweep
-    assert out.status[i] == js.STATUS_OK and out.converged[i]
+    assert out.status[i] == js.Status.OK and out.converged[i]
     x1 = out.coeffs[i, 0, 1]
     want = exact_frf(LIN_FREQS[i])
     assert abs(x1 - want) <= 1e-6 * abs(want)  # complex: amplitude and phase together
@@ -169,7 +169,7 @@ def test_integrate_linear_transient_closed_form():
     c1 = -np.real(X)
     c2 = (-vp0 + zeta * wn * c1) / wd
     u = up + np.exp(-zeta * wn * t) * (c1 * np.cos(wd * t) + c2 * np.sin(wd * t))
-    assert int(status) == js.STATUS_OK
+    assert int(status) == js.Status.OK
     np.testing.assert_allclose(np.asarray(ys)[:, 0], u, rtol=0, atol=1e-9 * np.max(np.abs(u)))
     np.testing.assert_array_equal(np.asarray(ys)[:, 2], 0.0)  # a = 0: the Prony state never moves
     np.testing.assert_allclose(float(y_end[0]), u[-1], atol=1e-9 * np.max(np.abs(u)))
@@ -282,7 +282,7 @@ def test_nonlinear_vs_scipy(nl_grid, i, j):
     mass, level, visco, damping = NL_POINTS[i]
     f = NL_FREQS[j]
     st = NL_SETTINGS
-    assert nl_grid.status[i, 0, j] == js.STATUS_OK
+    assert nl_grid.status[i, 0, j] == js.Status.OK
     # the engine's cycle plan: whole transient periods, then `windows` windows
     # (the transient also covers transient_time_constants x the model's slowest relaxation time,
     # checked against the state matrix in test_foam_block.py; the plan is an input here)
@@ -381,13 +381,13 @@ def test_failure_flagging():
     out = js.sweep_grid(models, jnp.full(2, 0.05 * G), jnp.asarray([0.5, 8.0]), FAIL_SETTINGS, "independent")
     out = jax.tree.map(lambda x: np.asarray(x)[:, 0], out)  # (member, freq)
     # healthy member at 8 Hz
-    assert out.status[0, 1] == js.STATUS_OK and out.converged[0, 1]
+    assert out.status[0, 1] == js.Status.OK and out.converged[0, 1]
     assert np.all(np.isfinite(out.coeffs[0, 1])) and np.abs(out.coeffs[0, 1, 0, 1]) > 0
     assert np.isfinite(out.diagnostics[0, 1, 0])
     # the same member at 0.5 Hz runs out of steps during the transient
-    assert out.status[0, 0] == js.STATUS_MAX_STEPS
+    assert out.status[0, 0] == js.Status.MAX_STEPS
     # the NaN member fails everywhere
-    assert np.all(out.status[1] != js.STATUS_OK)
+    assert np.all(out.status[1] != js.Status.OK)
     for i, j in ((0, 0), (1, 0), (1, 1)):
         assert np.all(np.isnan(out.coeffs[i, j]))
         assert not out.converged[i, j]

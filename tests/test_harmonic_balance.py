@@ -15,11 +15,9 @@ import pytest
 
 import jaxseat
 from jaxseat.engine import (
-    STATUS_HB_NOT_CONVERGED,
-    STATUS_NONFINITE,
-    STATUS_OK,
     ContinuationSettings,
     HarmonicBalance,
+    Status,
     branch_events,
     harmonic_balance,
     hb_continuation,
@@ -54,7 +52,7 @@ def test_small_amplitude_matches_the_closed_form_linear_response():
     for visco in (False, True):
         model = jaxseat.FoamBlock(m, c, viscoelastic=visco)
         out = _block_batch(visco, hb, st)(jnp.full(5, m), jnp.full(5, a), jnp.asarray(freqs))
-        assert np.all(np.asarray(out.status) == STATUS_OK)
+        assert np.all(np.asarray(out.status) == Status.OK)
         eps0 = float(model.equilibrium_strain())
         w = 2 * np.pi * freqs
         e_el = float(jaxseat.tangent_modulus(model.foam, eps0))
@@ -106,7 +104,7 @@ def test_harmonic_one_matches_shooting(visco, mass, level_g, freqs, h, n):
         return harmonic_balance(model, drive, st, hb, aux=aux, start=start)
 
     o = jax.jit(jax.vmap(from_shooting))(fs, sh.y0)
-    assert np.all(np.asarray(o.status) == STATUS_OK)
+    assert np.all(np.asarray(o.status) == Status.OK)
     a_hb, a_sh = np.abs(np.asarray(o.coeffs[:, 0, 1])), np.abs(np.asarray(sh.coeffs[:, 0, 1]))
     err = np.abs(a_hb - a_sh) / a_sh
     print("relative |X_1| error", err, "defect", np.asarray(o.period_defect))
@@ -180,15 +178,15 @@ def test_bad_settings_raise_clear_errors():
 
 def test_non_converging_points_are_flagged_and_the_batch_returns():
     """A batch of three: a plain point, one inside the hysteresis range from the equilibrium with
-    the homotopy off and few iterations (flagged STATUS_HB_NOT_CONVERGED), and a mass the foam
-    cannot carry (no equilibrium: STATUS_NONFINITE); the good point is unaffected."""
+    the homotopy off and few iterations (flagged Status.HB_NOT_CONVERGED), and a mass the foam
+    cannot carry (no equilibrium: Status.NONFINITE); the good point is unaffected."""
     st = jaxseat.SteadyStateSettings(harmonics=2)
     hb = HarmonicBalance(harmonics=8, samples=64, max_iterations=8, homotopy=0, floquet="none")
     out = _block_batch(False, hb, st)(
         jnp.asarray([2.5, 2.5, 500.0]), jnp.asarray([0.05, 0.2, 0.05]) * G, jnp.asarray([5.0, 3.0, 5.0])
     )
     status = np.asarray(out.status)
-    assert status.tolist() == [STATUS_OK, STATUS_HB_NOT_CONVERGED, STATUS_NONFINITE]
+    assert status.tolist() == [Status.OK, Status.HB_NOT_CONVERGED, Status.NONFINITE]
     assert np.isfinite(np.asarray(out.coeffs[0])).all() and bool(out.converged[0])
     ss = jax.vmap(lambda o: o.to_steady_state())(out)
     assert np.isnan(np.asarray(ss.coeffs[1:])).all() and not bool(ss.converged[1:].any())
@@ -224,7 +222,7 @@ def test_sweeps_in_every_direction_match_shooting_through_the_hysteresis():
     # shooting to ~1e-8; H = 10 truncation puts the up sweep itself 4e-6 from shooting here).
     a_ind = np.abs(np.asarray(ind.coeffs[0, :, 0, 1]))
     outside = np.asarray((freqs < 3.09) | (freqs > 3.27))
-    ok = np.asarray(ind.status[0]) == STATUS_OK
+    ok = np.asarray(ind.status[0]) == Status.OK
     h_used = np.asarray(ind.harmonics_used[0])
     assert ok[outside].sum() >= outside.sum() - 1
     for h, ref in ((10, a[0]), (20, b[0])):
@@ -415,7 +413,7 @@ def test_seat_matches_shooting():
         o = jax.jit(jax.vmap(lambda f, mdl=mdl: harmonic_balance(mdl, jaxseat.Harmonic(f, accel), st, hb)))(
             fs
         )
-        assert np.all(np.asarray(o.status) == STATUS_OK), name
+        assert np.all(np.asarray(o.status) == Status.OK), name
         amps[name] = np.abs(np.asarray(o.coeffs[:, :, 1]))
         err = np.abs(amps[name] - a_sh) / np.max(a_sh, axis=0, keepdims=True)
         print(

@@ -14,9 +14,8 @@ from hypothesis import strategies as st_
 
 import jaxseat
 from jaxseat.engine import (
-    STATUS_HB_UNVERIFIED,
-    STATUS_OK,
     HarmonicBalance,
+    Status,
     harmonic_balance,
     shooting,
 )
@@ -55,7 +54,7 @@ def _lu_jit(a, b):
 def test_truncated_orbit_is_flagged_and_the_independent_sweep_refines_it():
     """2.5 kg elastic block at 0.2 g. At 0.5 Hz the orbit has strong superharmonics (the block's
     ~3 Hz resonance is its 6th harmonic): H = 8 converges but fails the period check (defect
-    4.5e-2 > defect_tol, |X_1| 2e-3 off), so it is flagged STATUS_HB_UNVERIFIED, not trusted. The
+    4.5e-2 > defect_tol, |X_1| 2e-3 off), so it is flagged Status.HB_UNVERIFIED, not trusted. The
     independent sweep's second pass solves it at H = 16 (and 3.0 Hz, which Newton from the linear
     response cannot reach in 12 iterations, with the homotopies): every point OK, |X_1| within
     1e-5 of tight shooting (measured 4e-7), harmonics_used 16 only where needed."""
@@ -64,14 +63,14 @@ def test_truncated_orbit_is_flagged_and_the_independent_sweep_refines_it():
     accel = jnp.asarray(0.2 * G)
     hb = HarmonicBalance(floquet="none")
     one = jax.jit(harmonic_balance, static_argnums=(2, 3))(model, jaxseat.Harmonic(0.5, accel), st, hb)
-    assert int(one.status) == STATUS_HB_UNVERIFIED and bool(one.converged)
+    assert int(one.status) == Status.HB_UNVERIFIED and bool(one.converged)
     assert float(one.period_defect) > hb.defect_tol
     assert not bool(one.to_steady_state().converged)
     freqs = jnp.asarray([0.5, 3.0, 5.0])
     out = jax.jit(lambda: jaxseat.sweep(model, accel, freqs, st, "independent", solver=hb))()
     tight = jaxseat.SteadyStateSettings(harmonics=2, rtol=1e-12, atol=1e-14)
     ref = jax.jit(jax.vmap(lambda f: shooting(model, jaxseat.Harmonic(f, accel), settings=tight)))(freqs)
-    assert np.asarray(out.status).tolist() == [[STATUS_OK] * 3]
+    assert np.asarray(out.status).tolist() == [[Status.OK] * 3]
     assert np.asarray(out.harmonics_used).tolist() == [[16, 16, 8]]
     a, b = np.abs(np.asarray(out.coeffs[0, :, 0, 1])), np.abs(np.asarray(ref.coeffs[:, 0, 1]))
     assert np.max(np.abs(a - b) / b) < 1e-5, a / b - 1

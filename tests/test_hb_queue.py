@@ -6,12 +6,11 @@ import numpy as np
 import pytest
 
 import jaxseat
-from jaxseat.engine import HarmonicBalance, _hb_sweep
+from jaxseat.engine import HarmonicBalance, Status, _hb_sweep
 from jaxseat.engine._harmonic_balance import equilibrium_coeffs, newton, structure_of
 from jaxseat.engine._hb_form import balance_problem
 from jaxseat.engine._hb_linalg import basis
 from jaxseat.engine._hb_queue import queued_newton
-from jaxseat.engine._steady_state import STATUS_NONFINITE, STATUS_OK
 
 G = 9.81
 
@@ -84,6 +83,6 @@ def test_queued_first_pass_gives_the_grid_of_the_batched_one(monkeypatch):
     queued = grid()
     status = np.asarray(queued.status).reshape(3, 5)
     assert status.tolist() == np.asarray(plain.status).reshape(3, 5).tolist()
-    assert (status[2] == STATUS_NONFINITE).all() and (status[:2] == STATUS_OK).sum() >= 5
+    assert (status[2] == Status.NONFINITE).all() and (status[:2] == Status.OK).sum() >= 5
     assert np.asarray(queued.windows).tolist() == np.asarray(plain.windows).tolist()
     np.testing.assert_allclose(np.asarray(queued.coeffs), np.asarray(plain.coeffs), rtol=1e-10, atol=1e-14)

@@ -542,7 +542,7 @@ def test_driven_trajectory_matches_scipy(seat):
     drive = js.Harmonic(jnp.asarray(freq), jnp.asarray(accel))
     run = eqx.filter_jit(lambda m, d, y, a, tt: js.integrate(m, d, y, t1, settings, a, tt))
     ys_jx, _, status, _ = run(model, drive, jnp.asarray(y0), aux, jnp.asarray(ts))
-    assert int(status) == js.STATUS_OK
+    assert int(status) == js.Status.OK
     ys_jx = np.asarray(ys_jx)
 
     for i in (0, 1):  # hip ξ, ζ (deviations from q*)

@@ -23,7 +23,7 @@ def test_the_three_solvers_give_the_same_steady_state():
     amps = {}
     for solver in SOLVER_OBJECTS:
         ss = jax.jit(lambda s=solver: jaxseat.steady_state(BLOCK, drive, settings=settings, solver=s))()
-        assert int(ss.status) == jaxseat.STATUS_OK, solver
+        assert int(ss.status) == jaxseat.Status.OK, solver
         amps[solver.name] = complex(ss.coeffs[0, 1])
         for field in ("floquet_max", "hb_residual", "period_defect"):
             filled = bool(np.isfinite(getattr(ss, field)))

@@ -45,13 +45,7 @@ from ._solvers import Shooting as Shooting
 from ._solvers import SteadyStateSolver as SteadyStateSolver
 from ._solvers import Transient as Transient
 from ._solvers import direction_labels as direction_labels
-from ._steady_state import STATUS_HB_NOT_CONVERGED as STATUS_HB_NOT_CONVERGED
-from ._steady_state import STATUS_HB_UNVERIFIED as STATUS_HB_UNVERIFIED
-from ._steady_state import STATUS_MAX_STEPS as STATUS_MAX_STEPS
 from ._steady_state import STATUS_MEANINGS as STATUS_MEANINGS
-from ._steady_state import STATUS_NONFINITE as STATUS_NONFINITE
-from ._steady_state import STATUS_OK as STATUS_OK
-from ._steady_state import STATUS_SOLVER_FAILED as STATUS_SOLVER_FAILED
 from ._steady_state import SteadyState as SteadyState
 from ._steady_state import SteadyStateSettings as SteadyStateSettings
 from ._steady_state import harmonic_coefficients as harmonic_coefficients

@@ -41,13 +41,10 @@ from ._results import Status
 from ._shooting import sample_orbit, shooting
 from ._steady_state import (
     _SOLVERS,
-    STATUS_OK,
     SteadyStateSettings,
     _status,
     integrate,
 )
-
-STATUS_STEP_COLLAPSE = int(Status.STEP_COLLAPSE)  # Δs fell below ds_min before reaching the end
 
 
 class ContinuationSettings(eqx.Module):
@@ -94,8 +91,8 @@ class Branch(eqx.Module):
         newton: corrector iterations per point.
         valid: the point exists; n_points: how many do.
         diagnostics: the model's diagnostics per point (P, n_diag), as in ``SteadyState``.
-        status: STATUS_OK, or the code of the failure that ended the branch early
-            (STATUS_STEP_COLLAPSE: no step was accepted down to ds_min).
+        status: Status.OK, or the code of the failure that ended the branch early
+            (Status.STEP_COLLAPSE: no step was accepted down to ds_min).
         reached_end: the branch left the frequency range at its far end.
     """
 
@@ -215,7 +212,7 @@ def continuation(
         r_tol = cont.newton_tol * sig + 10.0 * settings.atol
 
         def cond(c):
-            return (c["i"] < cont.newton_iterations) & ~c["done"] & (c["status"] == STATUS_OK)
+            return (c["i"] < cont.newton_iterations) & ~c["done"] & (c["status"] == Status.OK)
 
         def body(c):
             r, jm, status = jac_aux(c["u"])
@@ -231,11 +228,11 @@ def continuation(
             i=jnp.asarray(0),
             u=u_pred,
             done=jnp.asarray(False),
-            status=jnp.asarray(STATUS_OK),
+            status=jnp.asarray(Status.OK),
             jm=jnp.zeros((n, n + 1), dt),
         )
         c = jax.lax.while_loop(cond, body, init)
-        ok = c["done"] & (c["status"] == STATUS_OK) & jnp.all(jnp.isfinite(c["u"]))
+        ok = c["done"] & (c["status"] == Status.OK) & jnp.all(jnp.isfinite(c["u"]))
         return c["u"], c["jm"], c["i"], ok
 
     # First point: its Jacobian, tangent toward f_end and the state scale.
@@ -263,7 +260,7 @@ def continuation(
     e_f = jnp.zeros(n + 1, dt).at[n].set(sense * sigma_f)
     t0 = tangent(jm0, e_f, sig0, pin)
     mult0, pd0 = floquet(jm0)
-    ok0 = (status0 == STATUS_OK) & first.converged & jnp.all(jnp.isfinite(u0))
+    ok0 = (status0 == Status.OK) & first.converged & jnp.all(jnp.isfinite(u0))
 
     nan = jnp.asarray(jnp.nan, dt)
     bufs = dict(
@@ -282,7 +279,7 @@ def continuation(
         s=jnp.asarray(0.0, dt),
         sig=sig0,
         done=~ok0,
-        status=jnp.where(ok0, STATUS_OK, jnp.maximum(status0, first.status)),
+        status=jnp.where(ok0, Status.OK, jnp.maximum(status0, first.status)),
         reached=jnp.asarray(False),
         bufs=bufs,
     )
@@ -329,7 +326,7 @@ def continuation(
             s=jnp.where(ok, s_new, c["s"]),
             sig=sig,
             done=out | collapse,
-            status=jnp.where(collapse, STATUS_STEP_COLLAPSE, c["status"]),
+            status=jnp.where(collapse, Status.STEP_COLLAPSE, c["status"]),
             reached=reached,
             bufs=bufs,
         )

@@ -44,12 +44,9 @@ from ._hb_form import balance_problem, physical_state
 from ._hb_linalg import Basis, basis, coupling, dense_jacobian, factor, hill_multipliers, solve
 from ._model import Harmonic, SteadyStateModel, field, field_jacobian
 from ._model import outputs as model_outputs
+from ._results import Status
 from ._shooting import monodromy
 from ._steady_state import (
-    STATUS_HB_NOT_CONVERGED,
-    STATUS_HB_UNVERIFIED,
-    STATUS_NONFINITE,
-    STATUS_OK,
     SteadyState,
     SteadyStateSettings,
     harmonic_coefficients,
@@ -124,7 +121,7 @@ class HarmonicBalanceOrbit(eqx.Module):
         top_harmonic: |harmonic H| / |orbit| of the state, largest over states: a truncation gauge.
         harmonics_used: H.
         iterations: Newton iterations (all attempts); converged: the test of ``hb.tol``.
-        status: STATUS_OK, STATUS_HB_NOT_CONVERGED or STATUS_NONFINITE.
+        status: Status.OK, Status.HB_NOT_CONVERGED or Status.NONFINITE.
         period_defect: max over states of |Φ_T(y₀) − y₀| / (range of the state on the orbit +
             atol), NaN without ``verify``; steps: integrator steps spent on it and on Floquet.
         multipliers, floquet_max, stable: Floquet multipliers, the largest modulus and whether it is
@@ -150,7 +147,7 @@ class HarmonicBalanceOrbit(eqx.Module):
 
     def to_steady_state(self) -> SteadyState:
         """The engine's SteadyState (``windows`` = Newton iterations, ``y_end`` = y₀)."""
-        ok = self.status == STATUS_OK
+        ok = self.status == Status.OK
         return SteadyState(
             coeffs=jnp.where(ok, self.coeffs, jnp.nan),
             converged=self.converged & ok,
@@ -309,7 +306,7 @@ def _floquet(model, drive, aux, y_coeffs, y0, settings: SteadyStateSettings, hb,
     y0 = jnp.where(finite, y0, 0.0)
     if hb.floquet == "monodromy":
         mono, y_end, status, steps = monodromy(model, drive, y0, settings, aux, t1)
-        good = finite & (status == STATUS_OK) & jnp.all(jnp.isfinite(mono))
+        good = finite & (status == Status.OK) & jnp.all(jnp.isfinite(mono))
         mult = jnp.where(good, jnp.linalg.eigvals(jnp.where(good, mono, 0.0)), nan_mult)
         y_end = jnp.where(good, y_end, jnp.nan)
     elif hb.floquet == "hill":
@@ -321,7 +318,7 @@ def _floquet(model, drive, aux, y_coeffs, y0, settings: SteadyStateSettings, hb,
         mult = nan_mult
     if hb.verify and y_end is None:
         _, y_end, status, steps = integrate(model, drive, y0, t1, settings, aux)
-        y_end = jnp.where(finite & (status == STATUS_OK), y_end, jnp.nan)
+        y_end = jnp.where(finite & (status == Status.OK), y_end, jnp.nan)
     return mult, y_end, steps.astype(jnp.int32)
 
 
@@ -443,8 +440,8 @@ def harmonic_balance(
     else:
         defect, verified = jnp.asarray(jnp.nan, dt), jnp.asarray(True)
     top = jnp.max(jnp.hypot(y_star[hb.harmonics], y_star[2 * hb.harmonics]) / sig)
-    status = jnp.where(verified, STATUS_OK, STATUS_HB_UNVERIFIED)
-    status = jnp.where(~finite, STATUS_NONFINITE, jnp.where(~res["done"], STATUS_HB_NOT_CONVERGED, status))
+    status = jnp.where(verified, Status.OK, Status.HB_UNVERIFIED)
+    status = jnp.where(~finite, Status.NONFINITE, jnp.where(~res["done"], Status.HB_NOT_CONVERGED, status))
     fmax = jnp.max(jnp.abs(mult))
     return HarmonicBalanceOrbit(
         coeffs=coeffs,

@@ -26,7 +26,7 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 
-from ._continuation import STATUS_STEP_COLLAPSE, Branch, ContinuationSettings
+from ._continuation import Branch, ContinuationSettings
 from ._harmonic_balance import (
     BalanceSettings,
     _floquet,
@@ -42,7 +42,8 @@ from ._hb_form import balance_problem, physical_state
 from ._hb_linalg import basis, factor, solve
 from ._model import Harmonic, SteadyStateModel
 from ._model import outputs as model_outputs
-from ._steady_state import STATUS_OK, SteadyStateSettings, harmonic_coefficients
+from ._results import Status
+from ._steady_state import SteadyStateSettings, harmonic_coefficients
 
 
 def hb_continuation(
@@ -140,7 +141,7 @@ def hb_continuation(
     _, fac0, rf0 = linearize(y_first, f0)
     e_f = (jnp.zeros((m, n), dt), jnp.asarray(sense, dt))
     t0 = tangent(fac0, rf0, e_f, sig0)
-    ok0 = (first.status == STATUS_OK) & first.converged
+    ok0 = (first.status == Status.OK) & first.converged
     nan = jnp.asarray(jnp.nan, dt)
     bufs = dict(
         y=jnp.full((P, m, n), nan).at[0].set(y_first),
@@ -158,7 +159,7 @@ def hb_continuation(
         s=jnp.asarray(0.0, dt),
         sig=sig0,
         done=~ok0,
-        status=jnp.where(ok0, STATUS_OK, jnp.maximum(first.status, 1)),
+        status=jnp.where(ok0, Status.OK, jnp.maximum(first.status, 1)),
         reached=jnp.asarray(False),
         bufs=bufs,
     )
@@ -195,7 +196,7 @@ def hb_continuation(
             s=keep(ok, s_new, c["s"]),
             sig=sig,
             done=out | collapse,
-            status=keep(collapse, STATUS_STEP_COLLAPSE, c["status"]),
+            status=keep(collapse, Status.STEP_COLLAPSE, c["status"]),
             reached=out & (sense * (f_new - f_start) > 0),
             bufs=bufs,
         )

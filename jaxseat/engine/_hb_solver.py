@@ -43,7 +43,7 @@ class HarmonicBalance(BalanceSettings, SteadyStateSolver):
             levels (accel·j/L, each started from the last), then as a frequency homotopy
             (f/2 → f); 0 disables both.
         defect_tol: a converged orbit whose ``period_defect`` exceeds this (or whose verification
-            period fails) gets STATUS_HB_UNVERIFIED: too few harmonics for it (raise harmonics).
+            period fails) gets Status.HB_UNVERIFIED: too few harmonics for it (raise harmonics).
         verify_max_steps: step limit of the one verification / monodromy period (a truncation
             artefact deep in the stiff foam range that needs more is flagged, instead of holding
             up a vmapped batch).

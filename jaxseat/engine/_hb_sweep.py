@@ -39,10 +39,8 @@ from ._harmonic_balance import BalanceSettings, equilibrium_coeffs, harmonic_bal
 from ._hb_form import balance_problem
 from ._hb_queue import queued_newton
 from ._model import Harmonic, SteadyStateModel
+from ._results import Status
 from ._steady_state import (
-    STATUS_HB_UNVERIFIED,
-    STATUS_NONFINITE,
-    STATUS_OK,
     SteadyState,
 )
 
@@ -74,7 +72,7 @@ def _better(first: SteadyState, second: SteadyState) -> jax.Array:
 
 def _converged(status: jax.Array) -> jax.Array:
     """Newton converged (status OK, or converged but over ``defect_tol``)."""
-    return (status == STATUS_OK) | (status == STATUS_HB_UNVERIFIED)
+    return (status == Status.OK) | (status == Status.HB_UNVERIFIED)
 
 
 def redo_points(solve_one, args, starts, first, redo, chunk: int, phases=(True, False)):
@@ -230,7 +228,7 @@ def _first_pass(models, auxes, accels, freqs, settings, hb1: BalanceSettings):
     for all but the last iteration, and the solve from its iterates (``max_iterations`` 1)
     takes that iteration and everything after it: the same iterates, so the same results, as
     the solve from the equilibrium, without a batch waiting for its slowest point (a point whose
-    iterate turned non-finite in the queue keeps STATUS_NONFINITE)."""
+    iterate turned non-finite in the queue keeps Status.NONFINITE)."""
     b, nf = accels.shape[0], freqs.shape[0]
     queue = _batched(b, nf) and hb1.max_iterations >= 2
     forms, starts = models, None
@@ -253,7 +251,7 @@ def _first_pass(models, auxes, accels, freqs, settings, hb1: BalanceSettings):
     if queue:
         # The solve replaces a non-finite start by the equilibrium: keep the queue's verdict.
         lost = ~jnp.all(jnp.isfinite(starts), axis=(-2, -1))
-        status = jnp.where(lost, STATUS_NONFINITE, first.status)
+        status = jnp.where(lost, Status.NONFINITE, first.status)
         windows = first.windows + its.reshape(b, nf)
         first = dataclasses.replace(first, windows=windows, status=status, converged=first.converged & ~lost)
     return first, coeffs
@@ -290,7 +288,7 @@ def hb_independent_grid(models, accels, freqs, settings, hb: BalanceSettings | N
         # quickly, then with all retries (some orbits need 2H to converge at all, not only to
         # pass the period check).
         stage2 = lane(_stage_solver(settings, hb))
-        out, _ = redo_points(stage2, args, coeffs, (out, None), lambda o: o.status != STATUS_OK, lanes)
+        out, _ = redo_points(stage2, args, coeffs, (out, None), lambda o: o.status != Status.OK, lanes)
     return jax.tree.map(lambda x: x.reshape((b, 1, nf) + x.shape[1:]), out)
 
 
@@ -356,7 +354,7 @@ def hb_continuation_grid(models, accels, freqs, settings, labels, hb=None, repor
         (jnp.arange(b * per), jnp.tile(freqs, b * nd)),
         starts,
         (out, None),
-        lambda o: o.status != STATUS_OK,
+        lambda o: o.status != Status.OK,
         _stage_lanes(b * per),
         phases=(True,),  # quick only: the chains had their retries (full ones cost 26 s, gained 0)
     )

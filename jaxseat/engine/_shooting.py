@@ -41,9 +41,8 @@ from jaxtyping import Array, Bool, Complex, Float, Int
 from ._mode_guard import reverse_mode_error
 from ._model import Harmonic, SteadyStateModel
 from ._model import outputs as model_outputs
+from ._results import Status
 from ._steady_state import (
-    STATUS_NONFINITE,
-    STATUS_OK,
     SteadyState,
     SteadyStateSettings,
     check_slot,
@@ -212,7 +211,7 @@ def shooting(
         return jnp.linalg.norm(r) <= tol * (1.0 + jnp.linalg.norm(v))
 
     def cond(c):
-        return (c["i"] < max_iterations) & ~c["done"] & (c["status"] == STATUS_OK)
+        return (c["i"] < max_iterations) & ~c["done"] & (c["status"] == Status.OK)
 
     def newton_body(c):
         mono, (v_end, status, steps) = jax.jacfwd(flow, has_aux=True)(c["y"])
@@ -265,7 +264,7 @@ def shooting(
             tangent = jnp.zeros_like(c["steps"])
         mono, (_, _, steps_m) = jax.jacfwd(flow, has_aux=True)(c["y"])
         fmax = jnp.max(jnp.abs(jnp.linalg.eigvals(mono)))
-        good = c["done"] & (c["status"] == STATUS_OK) & jnp.all(jnp.isfinite(c["y"]))
+        good = c["done"] & (c["status"] == Status.OK) & jnp.all(jnp.isfinite(c["y"]))
         return dict(
             y=c["y"],
             mono=mono,
@@ -331,7 +330,7 @@ def shooting(
         y_orbit = y_star + jnp.linalg.lstsq(mono - eye, y_star - v_end)[0]
     coeffs, diag, y_end, status, steps_o = sample_orbit(model, drive, y_orbit, settings, aux)
     residual = jax.lax.stop_gradient(jnp.linalg.norm(y_end - y_orbit))
-    ok = status == STATUS_OK
+    ok = status == Status.OK
     fmax = jnp.max(jnp.abs(mult))
     orbit = PeriodicOrbit(
         coeffs=jnp.where(ok, coeffs, jnp.nan),
@@ -356,12 +355,12 @@ def shooting(
 def orbit_steady_state(orbit: PeriodicOrbit) -> SteadyState:
     """A ``PeriodicOrbit`` in the engine's ``SteadyState`` layout (``windows`` = Newton
     iterations, ``steps`` = solver steps of every solve, ``y_end`` = the orbit's phase-0 state)."""
-    ok = (orbit.status == STATUS_OK) & jnp.all(jnp.isfinite(orbit.y0))
+    ok = (orbit.status == Status.OK) & jnp.all(jnp.isfinite(orbit.y0))
     nan = jnp.asarray(jnp.nan, orbit.y0.dtype)
     return SteadyState(
         coeffs=jnp.where(ok, orbit.coeffs, jnp.nan),
         converged=orbit.converged & ok,
-        status=jnp.where(ok, orbit.status, jnp.maximum(orbit.status, STATUS_NONFINITE)),
+        status=jnp.where(ok, orbit.status, jnp.maximum(orbit.status, Status.NONFINITE)),
         y_end=jnp.where(ok, orbit.y0, jnp.nan),
         windows=orbit.iterations,
         steps=orbit.steps,

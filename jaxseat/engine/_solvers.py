@@ -26,8 +26,9 @@ from ._continuation import continuation
 from ._fields import check_settings, one_of, positive, setting
 from ._model import Harmonic, SteadyStateModel
 from ._progress import report_step
+from ._results import Status
 from ._shooting import orbit_steady_state, shooting
-from ._steady_state import STATUS_OK, SteadyState, SteadyStateSettings, transient_steady_state
+from ._steady_state import SteadyState, SteadyStateSettings, transient_steady_state
 
 DIRECTIONS = ("independent", "up", "down", "both")
 
@@ -76,7 +77,7 @@ class SteadyStateSolver(eqx.Module):
                 report(i)  # i is not batched, so the host sees one call per frequency step
             ss = self.point(model, Harmonic(f, accel), y, settings, aux, continuing=i > 0)
             # A failed point restarts the next one from equilibrium instead of propagating NaN.
-            return jnp.where(ss.status == STATUS_OK, ss.y_end, y_eq), ss
+            return jnp.where(ss.status == Status.OK, ss.y_end, y_eq), ss
 
         return jax.lax.scan(step, y_eq, (freqs, jnp.arange(freqs.shape[0])))[1]
 
@@ -187,12 +188,12 @@ class Shooting(SteadyStateSolver):
             if report is not None:
                 report(i)
             orbit = self._solve(model, Harmonic(f, accel), y, settings, aux, monodromy0=mono)
-            ok = (orbit.status == STATUS_OK) & orbit.converged
+            ok = (orbit.status == Status.OK) & orbit.converged
             # A failed point restarts the next one from equilibrium (with the last good Jacobian).
             carry = (jnp.where(ok, orbit.y0, y_eq), jnp.where(ok, orbit.monodromy, mono))
             return carry, orbit_steady_state(orbit)
 
-        ok0 = (first.status == STATUS_OK) & first.converged
+        ok0 = (first.status == Status.OK) & first.converged
         carry0 = (jnp.where(ok0, first.y0, y_eq), first.monodromy)
         _, rest = jax.lax.scan(step, carry0, (freqs[1:], jnp.arange(1, freqs.shape[0])))
         head = orbit_steady_state(first)

@@ -25,12 +25,6 @@ from ._model import outputs as model_outputs
 from ._results import STEADY_STATE_STATUSES, Status
 
 # Integer aliases of the status codes of a steady state (``Status`` carries their messages).
-STATUS_OK = int(Status.OK)
-STATUS_MAX_STEPS = int(Status.MAX_STEPS)
-STATUS_SOLVER_FAILED = int(Status.SOLVER_FAILED)
-STATUS_NONFINITE = int(Status.NONFINITE)
-STATUS_HB_NOT_CONVERGED = int(Status.HB_NOT_CONVERGED)
-STATUS_HB_UNVERIFIED = int(Status.HB_UNVERIFIED)
 STATUS_MEANINGS = {int(s): s.message for s in STEADY_STATE_STATUSES}
 
 _SOLVERS = {
@@ -147,10 +141,10 @@ def _rhs(t, y, args):
 def _status(result, y) -> Array:
     code = jnp.where(
         result == diffrax.RESULTS.successful,
-        STATUS_OK,
-        jnp.where(result == diffrax.RESULTS.max_steps_reached, STATUS_MAX_STEPS, STATUS_SOLVER_FAILED),
+        Status.OK,
+        jnp.where(result == diffrax.RESULTS.max_steps_reached, Status.MAX_STEPS, Status.SOLVER_FAILED),
     )
-    return jnp.where((code == STATUS_OK) & ~jnp.all(jnp.isfinite(y)), STATUS_NONFINITE, code)
+    return jnp.where((code == Status.OK) & ~jnp.all(jnp.isfinite(y)), Status.NONFINITE, code)
 
 
 # What to change when a derivative mode meets a solver that cannot serve it (docs: gradients).
@@ -284,7 +278,7 @@ def transient_steady_state(model: SteadyStateModel, drive: Harmonic, y0, setting
     bad_start = ~(jnp.all(jnp.isfinite(y0)) & jnp.all(jnp.isfinite(y_eq)) & jnp.all(jnp.isfinite(diag_eq)))
     t_tr = jnp.where(bad_start, 0.0, n_tr * period)
     _, y_start, status0, steps0 = integrate(model, drive, y0, t_tr, settings, aux)
-    status0 = jnp.where(bad_start, STATUS_NONFINITE, status0)
+    status0 = jnp.where(bad_start, Status.NONFINITE, status0)
 
     cplx = jnp.result_type(y_eq.dtype, jnp.complex64)
     init = dict(
@@ -299,7 +293,7 @@ def transient_steady_state(model: SteadyStateModel, drive: Harmonic, y0, setting
     )
 
     def cond(c):
-        return (c["j"] < settings.max_windows) & ~c["converged"] & (c["status"] == STATUS_OK)
+        return (c["j"] < settings.max_windows) & ~c["converged"] & (c["status"] == Status.OK)
 
     def body(c):
         y_end, status, steps, coeffs, diag = window(c["y"])
@@ -311,14 +305,14 @@ def transient_steady_state(model: SteadyStateModel, drive: Harmonic, y0, setting
             y=y_end,
             prev=c["cur"],
             cur=coeffs,
-            converged=conv & (status == STATUS_OK),
+            converged=conv & (status == Status.OK),
             status=status,
             steps=c["steps"] + steps,
             diag=diag,
         )
 
     c = jax.lax.while_loop(cond, body, init)
-    ok = c["status"] == STATUS_OK
+    ok = c["status"] == Status.OK
     coeffs = jnp.where(ok, c["cur"], jnp.nan)
     out = SteadyState(
         coeffs=coeffs,

@@ -19,8 +19,8 @@ import jax.numpy as jnp
 from jaxtyping import Array, Complex, Float
 
 from ..engine import (
-    STATUS_OK,
     Harmonic,
+    Status,
     SteadyStateModel,
     SteadyStateSettings,
     SteadyStateSolver,
@@ -127,7 +127,7 @@ class FrfProblem(eqx.Module):
         dphi = jnp.angle(x[self.phase_row] * jnp.exp(-1j * self.phase))
         r_ph = jnp.sqrt(self.phase_weight) * dphi
         r = jnp.concatenate([r_amp, r_ph])
-        bad = status != STATUS_OK
+        bad = status != Status.OK
         failed = jnp.concatenate([bad, bad[self.phase_row]]) | ~jnp.isfinite(r)
         return jnp.where(failed, jax.lax.stop_gradient(self.penalty), r), (x, status)
 
