@@ -2,9 +2,6 @@
 
 from ..setups import build_foam_blocks as build_foam_blocks
 from ..setups import foam_from_spec as foam_from_spec
-from ._chunks import ChunkKernel as ChunkKernel
-from ._chunks import run_chunks as run_chunks
-from ._continuation import branch_dataset as branch_dataset
 from ._frequency_response import frequency_response as frequency_response
 from ._frequency_response import grid_models as grid_models
 from ._peaks import find_peaks as find_peaks
@@ -14,12 +11,10 @@ from ._ride import MAX_LISTED as MAX_LISTED
 from ._ride import left_text as left_text
 from ._ride import out_of_range_rides as out_of_range_rides
 from ._ride import ride as ride
-from ._ride import ride_metrics as ride_metrics
 from ._ride import value_text as value_text
 from ._ride_biodynamics import normalized_apparent_mass as normalized_apparent_mass
 from ._ride_biodynamics import resonance_vs_level as resonance_vs_level
 from ._ride_linear import apparent_mass as apparent_mass
-from ._ride_linear import feedthrough as feedthrough
 from ._ride_linear import linear_response as linear_response
 from ._ride_linear import linear_seat_value as linear_seat_value
 from ._ride_linear import linearization as linearization
@@ -31,6 +26,5 @@ from ._seated_body import SeatLoad as SeatLoad
 from ._seated_body import human_on_seat as human_on_seat
 from ._seated_body import on_seat as on_seat
 from ._seated_body import seat_load as seat_load
-from ._settings import continuation_settings as continuation_settings
 from ._settings import steady_settings as steady_settings
 from ._settings import steady_solver as steady_solver

@@ -5,6 +5,5 @@ from ._fit_foam import run_fit_foam as run_fit_foam
 from ._keys import config_reference_markdown as config_reference_markdown
 from ._keys import format_keys as format_keys
 from ._main import main as main
-from ._simulate import simulate_csv as simulate_csv
 from ._summary import format_summary as format_summary
 from ._summary import summarize as summarize

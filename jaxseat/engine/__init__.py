@@ -1,10 +1,8 @@
 """Numerics that know no model: steady states, shooting, continuation, sweeps, sharding."""
 
 from ._buckets import BUCKETS as BUCKETS
-from ._buckets import cost_proxy as cost_proxy
 from ._buckets import grid_order as grid_order
 from ._buckets import inverse as inverse
-from ._compile_cache import default_cache_dir as default_cache_dir
 from ._compile_cache import enable_compile_cache as enable_compile_cache
 from ._continuation import Branch as Branch
 from ._continuation import ContinuationSettings as ContinuationSettings
@@ -35,7 +33,6 @@ from ._results import STEADY_STATE_STATUSES as STEADY_STATE_STATUSES
 from ._results import Status as Status
 from ._results import flag_meanings as flag_meanings
 from ._shard import grid_sharding as grid_sharding
-from ._shard import n_devices as n_devices
 from ._shard import shard_leading as shard_leading
 from ._shooting import PeriodicOrbit as PeriodicOrbit
 from ._shooting import shooting as shooting

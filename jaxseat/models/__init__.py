@@ -1,6 +1,5 @@
 """Pure-JAX physics: the foam block and the seat-occupant model."""
 
-from ._foam_block import BLOCK_SIDE as BLOCK_SIDE
 from ._foam_block import FoamBlock as FoamBlock
 from .seat import COORDINATES as COORDINATES
 from .seat import Equilibrium as Equilibrium

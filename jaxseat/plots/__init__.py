@@ -1,8 +1,6 @@
 """Figures from result Datasets (PNG); plots read Datasets and their attrs and never build models."""
 
 from ._calibration import plot_calibration as plot_calibration
-from ._common import bad_points as bad_points
-from ._continuation import branch_axes as branch_axes
 from ._continuation import plot_branch as plot_branch
 from ._continuation import sweep_jumps as sweep_jumps
 from ._fit import plot_fit as plot_fit
@@ -30,5 +28,4 @@ from ._seat import plot_fig11 as plot_fig11
 from ._seat import plot_fig12 as plot_fig12
 from ._seat_geometry import element_points as element_points
 from ._seat_geometry import plot_posture as plot_posture
-from ._seat_geometry import seat_geometry as seat_geometry
 from ._transient import plot_transient as plot_transient

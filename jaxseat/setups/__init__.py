@@ -4,17 +4,13 @@ The foam block, the foam law alone, the seat-occupant model and the seated human
 themselves here; add a model with ``register_setup`` (see the docs: extending jaxseat).
 """
 
+from . import _foam, _foam_block, _human
 from ._address import Address as Address
-from ._address import foam_addresses as foam_addresses
 from ._base import Setup as Setup
 from ._base import model_parameters as model_parameters
 from ._base import point_values as point_values
-from ._foam import FoamModelSetup as FoamModelSetup
-from ._foam import FoamSetup as FoamSetup
 from ._foam import foam_from_spec as foam_from_spec
-from ._foam_block import FoamBlockSetup as FoamBlockSetup
 from ._foam_block import build_foam_blocks as build_foam_blocks
-from ._human import HumanSetup as HumanSetup
 from ._registry import get_setup as get_setup
 from ._registry import load_config as load_config
 from ._registry import register_setup as register_setup
@@ -24,7 +20,7 @@ from ._seat_analyses import equilibria as equilibria
 from ._seat_config import seat_model as seat_model
 from ._tables import schema_tables as schema_tables
 
-register_setup(FoamBlockSetup)
-register_setup(FoamSetup)
+register_setup(_foam_block.FoamBlockSetup)
+register_setup(_foam.FoamSetup)
 register_setup(SeatSetup)
-register_setup(HumanSetup)
+register_setup(_human.HumanSetup)

@@ -24,12 +24,10 @@ from ._params import HEAD_PARAMETERS as HEAD_PARAMETERS
 from ._params import back_pivot_from_params as back_pivot_from_params
 from ._params import head_from_params as head_from_params
 from ._settle import EquilibriumError as EquilibriumError
-from ._settle import elastic_variant as elastic_variant
 from ._settle import settle as settle
 from ._statics import EquilibriumReport as EquilibriumReport
 from ._statics import check_equilibrium as check_equilibrium
 from ._statics import impulse_frequencies as impulse_frequencies
-from ._statics import instantaneous_foam as instantaneous_foam
 from ._statics import linear_modes as linear_modes
 from ._statics import linear_response as linear_response
 from ._statics import seat_equilibrium as seat_equilibrium
