@@ -20,8 +20,8 @@ from jaxseat.comfort import (
 )
 from jaxseat.engine import SteadyStateModel
 from jaxseat.io import ConfigError
-from jaxseat.models import SeatOccupant
 from jaxseat.models.human import SeatedHuman
+from jaxseat.models.seat import SeatOccupant
 
 F = np.arange(0.25, 30.0, 0.25)
 

@@ -39,7 +39,7 @@ from ..comfort import (
 from ..comfort import weighting as weighting_response
 from ..identification import base_model_from_config
 from ..io import to_netcdf
-from ..models import Equilibrium
+from ..models.seat import Equilibrium
 from ._common import logger, rounded
 from ._seat_design import HIP_Z, design_model, ride_config, theta_default
 

@@ -56,7 +56,7 @@ from ..identification import (
     unconstrained,
 )
 from ..io import to_netcdf
-from ..models import Equilibrium, SeatOccupant
+from ..models.seat import Equilibrium, SeatOccupant
 from ..plots import plot_seat_design
 from ._common import logger
 
