@@ -40,5 +40,7 @@ def test_solver_names_are_the_config_methods_and_settings_are_checked():
         jaxseat.Shooting(update="secant")
     with pytest.raises(ValueError, match=r"harmonic_balance\.floquet = 'eig' must be one of"):
         jaxseat.HarmonicBalance(floquet="eig")
+    with pytest.raises(TypeError, match="not a solver object: pass e.g. jaxseat.Shooting"):
+        jaxseat.sweep_grid(BLOCK, 0.1, None, jaxseat.SteadyStateSettings(), "up", None, "shooting")
     with pytest.raises(ValueError, match="cannot trace a branch"):
         jaxseat.Transient().branch(BLOCK, 0.1, 2.0, 4.0, jaxseat.SteadyStateSettings(), None)

@@ -24,6 +24,18 @@ from ._steady_state import SteadyState, SteadyStateSettings, check_slot
 SOLVERS: dict[str, type[SteadyStateSolver]] = {c.name: c for c in (Transient, Shooting, HarmonicBalance)}
 
 
+def _solver(solver) -> SteadyStateSolver:
+    """``solver``, or the default ``Transient()``; a method name is refused with the fix."""
+    if solver is None:
+        return Transient()
+    if not isinstance(solver, SteadyStateSolver):
+        raise TypeError(
+            f"solver = {solver!r} is not a solver object: pass e.g. jaxseat.Shooting() or "
+            "jaxseat.HarmonicBalance() (method names such as 'shooting' are for configs' sweep.method)"
+        )
+    return solver
+
+
 def steady_state(
     model: SteadyStateModel,
     drive: Harmonic,
@@ -44,7 +56,7 @@ def steady_state(
     check_slot(y0, "steady_state")
     settings = SteadyStateSettings() if settings is None else settings
     aux = model.prepare() if aux is None else aux
-    solver = Transient() if solver is None else solver
+    solver = _solver(solver)
     return solver.point(model, drive, y0, settings, aux, continuing=continuing)
 
 
@@ -68,7 +80,7 @@ def sweep(
     frequency axis always in the order of ``freqs`` (down sweeps are flipped back).
     """
     settings = SteadyStateSettings() if settings is None else settings
-    solver = Transient() if solver is None else solver
+    solver = _solver(solver)
     return solver.sweep(model, accel, freqs, settings, direction, progress)
 
 
@@ -88,7 +100,7 @@ def sweep_grid(
     have leading dims (batch, direction, freq). ``progress`` hears each continuation step once
     (not once per grid point); one compiled program serves every reporter.
     """
-    solver = Transient() if solver is None else solver
+    solver = _solver(solver)
     return _sweep_grid(models, accels, freqs, settings, direction, progress_token(progress), solver)
 
 
