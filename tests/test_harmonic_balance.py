@@ -261,7 +261,7 @@ F32_SCRIPT = textwrap.dedent(
     """
     import json, jax, jax.numpy as jnp, numpy as np
     import jaxseat
-    from jaxseat.engine._harmonic_balance import HarmonicBalance, harmonic_balance
+    from jaxseat.engine import HarmonicBalance, harmonic_balance
     st = jaxseat.SteadyStateSettings(harmonics=2, rtol=1e-5, atol=1e-8)
     hb = HarmonicBalance(harmonics=8, samples=64, tol=1e-3, floquet="none", verify=False)
     def one(v, f):
