@@ -48,7 +48,6 @@ def grid_models(setup: Setup, spec: RunSpec):
     return grid, models, values["accel_g"] * G, models_m
 
 
-HB_FIELDS = ("hb_residual", "period_defect", "harmonics_used")
 HB_VARIABLES = {
     "hb_residual": ("1", "harmonic balance: relative residual of the balance at the solution"),
     "period_defect": ("1", "one period of time integration from the orbit: mismatch relative to its size"),
@@ -78,7 +77,7 @@ class SweepKernel:
             "coeffs_re": (*df, "output", "harmonic0"),
             "coeffs_im": (*df, "output", "harmonic0"),
             "diagnostics": (*df, "diagnostic"),
-            **{k: df for k in ("converged", "status", "windows", "steps", "floquet_max", *HB_FIELDS)},
+            **{k: df for k in ("converged", "status", "windows", "steps", *self.solver.stats)},
         }
 
     def solve(self, models, accels, progress) -> dict[str, np.ndarray]:

@@ -257,11 +257,10 @@ def _first_pass(models, auxes, accels, freqs, settings, hb1: BalanceSettings):
     return first, coeffs
 
 
-def hb_independent_grid(models, accels, freqs, settings, hb: BalanceSettings | None = None):
+def hb_independent_grid(models, accels, freqs, settings, hb: BalanceSettings):
     """Independent multi-pass sweep (module docstring) over a batch of models and levels, the second
     pass compacted over the whole (batch × frequency) grid (``sweep`` uses it with a batch of
     one). Leaves have leading dims (batch, direction = 1, freq)."""
-    hb = BalanceSettings() if hb is None else hb
     hb1 = _first_pass_settings(hb)
 
     b, nf = accels.shape[0], freqs.shape[0]
@@ -313,7 +312,7 @@ def hb_chain(model, accel, freqs, settings, aux, hb: BalanceSettings, report=Non
     return out
 
 
-def hb_continuation_grid(models, accels, freqs, settings, labels, hb=None, report=None) -> SteadyState:
+def hb_continuation_grid(models, accels, freqs, settings, labels, hb, report=None) -> SteadyState:
     """Up/down sweeps (``labels``, e.g. ("up", "down")) over a batch of models and levels: the
     chains (``hb_chain``) vmapped over the batch and the directions, then the points not
     trusted re-solved quickly at 2H (``hb.refine``): those that failed their period check from
@@ -321,7 +320,6 @@ def hb_continuation_grid(models, accels, freqs, settings, labels, hb=None, repor
     re-solve is compacted over the whole (batch × direction × frequency) grid, so it is batched
     once, not once per chain. Leaves have leading dims (batch, direction, freq), the
     frequency axis in the order of ``freqs``."""
-    hb = BalanceSettings() if hb is None else hb
     b, nd, nf = accels.shape[0], len(labels), freqs.shape[0]
     flip = [d == "down" for d in labels]
     stacked = jnp.stack([freqs[::-1] if fl else freqs for fl in flip])

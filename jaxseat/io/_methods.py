@@ -1,4 +1,5 @@
-"""Settings tables of the periodic-orbit methods: ``[continuation]`` and ``[harmonic_balance]``."""
+"""Settings tables of the periodic-orbit methods: ``[continuation]``, ``[harmonic_balance]`` and
+``[shooting]``."""
 
 from __future__ import annotations
 
@@ -32,17 +33,17 @@ def solver_section(cfg: dict, method: str, harmonics: int, direction: str) -> di
         return {}
     if method not in SOLVER_KEYS:
         return {}
-    if method == "shooting":
-        return section(cfg, "shooting", SHOOTING_KEYS)
-    hb = section(cfg, "harmonic_balance", HARMONIC_BALANCE_KEYS)
-    if hb["harmonics"] < harmonics:
+    tab = section(cfg, method, SOLVER_KEYS[method])
+    if method != "harmonic_balance":
+        return tab
+    if tab["harmonics"] < harmonics:
         raise ConfigError(
-            f"config key 'harmonic_balance.harmonics' = {hb['harmonics']} must be >= sweep.harmonics = "
+            f"config key 'harmonic_balance.harmonics' = {tab['harmonics']} must be >= sweep.harmonics = "
             f"{harmonics} (the output harmonics come from the state's series)"
         )
-    if hb["samples"] <= 2 * hb["harmonics"]:
+    if tab["samples"] <= 2 * tab["harmonics"]:
         raise ConfigError(
-            f"config key 'harmonic_balance.samples' = {hb['samples']} must exceed 2 x "
-            f"harmonic_balance.harmonics = {2 * hb['harmonics']} (aliasing)"
+            f"config key 'harmonic_balance.samples' = {tab['samples']} must exceed 2 x "
+            f"harmonic_balance.harmonics = {2 * tab['harmonics']} (aliasing)"
         )
-    return hb
+    return tab
