@@ -105,4 +105,6 @@ nav:
       - jaxseat.identification: api/identification.md
       - jaxseat.comfort: api/comfort.md
       - jaxseat.plots: api/plots.md
+      - jaxseat.foam_block: api/foam_block.md
+      - jaxseat.seat: api/seat.md
       - jaxseat.reproduce: api/reproduce.md

@@ -27,7 +27,7 @@ import numpy as np  # noqa: E402
 import jaxseat  # noqa: E402
 from jaxseat.analyses import linear_seat_value  # noqa: E402
 from jaxseat.comfort import input_spectrum  # noqa: E402
-from jaxseat.identification import base_model_from_config, settle_equilibrium  # noqa: E402
+from jaxseat.seat import base_model_from_config, settle_equilibrium  # noqa: E402
 
 
 def ride_cfg(args, seeds) -> dict:

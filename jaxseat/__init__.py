@@ -45,23 +45,23 @@ from .foam import storage_loss_modulus as storage_loss_modulus
 from .foam import table1 as table1
 from .foam import tangent_modulus as tangent_modulus
 from .foam import total_stress as total_stress
+from .foam_block import FoamBlock as FoamBlock
 from .identification import FitResult as FitResult
 from .identification import fit as fit
 from .identification import simulate as simulate
 from .io import ConfigError as ConfigError
-from .models import FoamBlock as FoamBlock
-from .models.seat import COORDINATES as COORDINATES
-from .models.seat import Equilibrium as Equilibrium
-from .models.seat import EquilibriumError as EquilibriumError
-from .models.seat import EquilibriumReport as EquilibriumReport
-from .models.seat import Occupant as Occupant
-from .models.seat import Seat as Seat
-from .models.seat import SeatOccupant as SeatOccupant
-from .models.seat import check_equilibrium as check_equilibrium
-from .models.seat import impulse_frequencies as impulse_frequencies
-from .models.seat import linear_modes as linear_modes
-from .models.seat import seat_equilibrium as seat_equilibrium
-from .models.seat import settle as settle
+from .seat import COORDINATES as COORDINATES
+from .seat import Equilibrium as Equilibrium
+from .seat import EquilibriumError as EquilibriumError
+from .seat import EquilibriumReport as EquilibriumReport
+from .seat import Occupant as Occupant
+from .seat import Seat as Seat
+from .seat import SeatOccupant as SeatOccupant
+from .seat import check_equilibrium as check_equilibrium
+from .seat import impulse_frequencies as impulse_frequencies
+from .seat import linear_modes as linear_modes
+from .seat import seat_equilibrium as seat_equilibrium
+from .seat import settle as settle
 from .setups import load_config as load_config
 
 __version__ = _version("jaxseat")

@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from jaxseat.models.seat import (
+from jaxseat.seat import (
     MASS_RANGE,
     PRESETS,
     STATURE_RANGE,

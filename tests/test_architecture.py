@@ -15,7 +15,7 @@ PKG = ROOT / "jaxseat"
 # Each layer may import only from itself and from layers before it.
 LAYERS = (
     "foam", "comfort", "engine", "models", "io", "setups", "analyses", "identification", "plots",
-    "reproduce", "cli",
+    "foam_block", "seat", "reproduce", "cli",
 )  # fmt: skip
 MAX_LINES = 500
 
@@ -279,3 +279,21 @@ def test_no_file_cites_the_unshipped_model_notes():
     ]
     hits += ["README.md"] if "MODEL" + ".md" in (ROOT / "README.md").read_text() else []
     assert not hits, f"files citing the model notes outside the repository: {hits}"
+
+
+FAMILIES = ("foam_block", "seat")
+
+
+def _family(module: str) -> str | None:
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 and parts[1] in FAMILIES else None
+
+
+def test_model_families_do_not_import_each_other():
+    bad = [
+        f"{MODULES[m].relative_to(ROOT)}:{line} imports {t}"
+        for m, imports in GRAPH.items()
+        for t, line in imports
+        if _family(m) and _family(t) and _family(m) != _family(t)
+    ]
+    assert not bad, "model families importing each other:\n" + "\n".join(bad)

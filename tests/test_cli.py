@@ -222,7 +222,7 @@ def test_fit_problems_of_the_same_shapes_share_one_compiled_kernel():
 
 def _figure_of(monkeypatch, module, ds):
     figs = []
-    monkeypatch.setattr(module, "_save", lambda fig, path, dpi=130: figs.append(fig) or path)
+    monkeypatch.setattr(module, "save_png", lambda fig, path, dpi=130: figs.append(fig) or path)
     plot_result(ds, "unused.png")
     (fig,) = figs
     return fig
@@ -342,7 +342,7 @@ def test_fit_diagnostics_figure_has_no_empty_panel(monkeypatch, harmonics):
         identifiable={"foam_block.damping": True},
     )
     figs = []
-    monkeypatch.setattr(_fit, "_save", lambda fig, path, dpi=110: figs.append(fig) or path)
+    monkeypatch.setattr(_fit, "save_png", lambda fig, path, dpi=110: figs.append(fig) or path)
     plot_fit(result, "unused.png")
     visible = [ax for ax in figs[0].get_axes() if ax.get_visible()]
     assert len(visible) == len(harmonics) + 2

@@ -12,14 +12,7 @@ import jaxseat
 from jaxseat.analyses import apparent_mass, linear_seat_value, transmissibility
 from jaxseat.comfort import input_spectrum
 from jaxseat.io import ConfigError
-from jaxseat.models.seat import (
-    BackPivot,
-    EquilibriumError,
-    Seat,
-    SeatOccupant,
-    initial_posture,
-    seat_equilibrium,
-)
+from jaxseat.seat import BackPivot, EquilibriumError, Seat, SeatOccupant, initial_posture, seat_equilibrium
 
 F = jnp.linspace(0.5, 20.0, 40)
 

@@ -15,7 +15,7 @@ from jaxseat.analyses._ride_linear import ConstantDrive
 from jaxseat.engine import Harmonic
 from jaxseat.engine._signal import SampledSignal
 from jaxseat.io import ConfigError
-from jaxseat.models.seat import Occupant, Seat, SeatOccupant
+from jaxseat.seat import Occupant, Seat, SeatOccupant
 from jaxseat.setups import load_config
 
 G = 9.81

@@ -313,7 +313,7 @@ class _DenseSeat(jaxseat.SeatOccupant):
 def test_seat_state_structure_adds_up_with_head_and_back_pivot():
     """SeatOccupant.state_structure() = (n_q, n_el·n_prony) with 2 n_q + n_s = n_state for the
     plain seat (5 coordinates), with a head (6) and with a head and a pivoting back (7)."""
-    from jaxseat.models.seat import Occupant, Seat
+    from jaxseat.seat import Occupant, Seat
 
     for mdl, nq in (
         (jaxseat.SeatOccupant(), 5),

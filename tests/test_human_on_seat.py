@@ -21,7 +21,7 @@ from jaxseat.comfort import (
 from jaxseat.engine import SteadyStateModel
 from jaxseat.io import ConfigError
 from jaxseat.models.human import SeatedHuman
-from jaxseat.models.seat import SeatOccupant
+from jaxseat.seat import SeatOccupant
 
 F = np.arange(0.25, 30.0, 0.25)
 

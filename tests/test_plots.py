@@ -21,8 +21,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.collections import LineCollection  # noqa: E402
 
 import jaxseat as js  # noqa: E402
-from jaxseat import plots  # noqa: E402
-from jaxseat.setups._seat_results import element_end_points as _element_ends  # noqa: E402
+from jaxseat import plots, seat  # noqa: E402
+from jaxseat.seat._setup_results import element_end_points as _element_ends  # noqa: E402
 
 Q_EQ = (0.1153, 0.1210, math.radians(110.41), math.radians(7.80), math.radians(-31.90))  # seat frame
 
@@ -136,7 +136,7 @@ def equilibrium(model, q, with_elements: bool) -> xr.Dataset:
             "stable": True,
             "plausible": True,
         },
-        coords={"point": list(js.models.seat.POINTS), "element_bottom": np.arange(1, nb + 1)},
+        coords={"point": list(js.seat.POINTS), "element_bottom": np.arange(1, nb + 1)},
     )
     if with_elements:
         body, base = (np.asarray(x) for x in element_end_points(model, q))
@@ -155,10 +155,10 @@ def equilibrium(model, q, with_elements: bool) -> xr.Dataset:
 def test_posture_draws_elements_from_the_dataset(seat_and_q, tmp_path):
     model, q = seat_and_q
     ds = equilibrium(model, q, with_elements=True)
-    body, base = plots.element_points(ds)
-    assert plots.element_points(equilibrium(model, q, with_elements=False)) is None
+    body, base = seat.element_points(ds)
+    assert seat.element_points(equilibrium(model, q, with_elements=False)) is None
     fig, ax = plt.subplots()
-    plots._seat_geometry._draw_elements(fig, ax, ds, body, base, np.asarray(model.element_strains(q)))
+    seat._plot_geometry._draw_elements(fig, ax, ds, body, base, np.asarray(model.element_strains(q)))
     (lc,) = [c for c in ax.collections if isinstance(c, LineCollection)]
     segs = np.asarray(lc.get_segments())
     np.testing.assert_allclose(segs[:, 0], np.asarray(model.body_points(q)), atol=1e-15)
@@ -172,5 +172,5 @@ def test_posture_draws_elements_from_the_dataset(seat_and_q, tmp_path):
     np.testing.assert_allclose(starts, want, atol=1e-12)
     plt.close(fig)
     for flag in (True, False):
-        out = plots.plot_posture(equilibrium(model, q, flag), tmp_path / f"posture_{flag}.png")
+        out = seat.plot_posture(equilibrium(model, q, flag), tmp_path / f"posture_{flag}.png")
         assert out.stat().st_size > 10_000

@@ -71,10 +71,10 @@ def captured(monkeypatch):
         figs.append(fig)
         return path
 
-    monkeypatch.setattr(_response, "_save", keep)
-    monkeypatch.setattr(_ride_result, "_save", keep)
+    monkeypatch.setattr(_response, "save_png", keep)
+    monkeypatch.setattr(_ride_result, "save_png", keep)
     yield figs
-    plots._common._pyplot().close("all")
+    plots._common.pyplot().close("all")
 
 
 def test_hip_transmissibility_and_apparent_mass_are_the_closed_forms():

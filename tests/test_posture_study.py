@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 
 from jaxseat.analyses import transmissibility
-from jaxseat.models.seat import linear_modes, seat_equilibrium
 from jaxseat.reproduce._posture import (
     PostureGrid,
     mannequin_table,
@@ -21,6 +20,7 @@ from jaxseat.reproduce._posture import (
     posture_study,
     run_study,
 )
+from jaxseat.seat import linear_modes, seat_equilibrium
 
 # 100 and 102.5 deg hold the mannequin; behind 125 deg the frictionless pan lets it slide out
 TINY = PostureGrid(

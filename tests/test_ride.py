@@ -16,8 +16,8 @@ from jaxseat.analyses._ride import RideOptions, ride_one
 from jaxseat.comfort import input_spectrum
 from jaxseat.engine import Harmonic, SteadyStateSettings, steady_state
 from jaxseat.foam import tangent_modulus
+from jaxseat.foam_block import FoamBlock
 from jaxseat.io import write_signal_csv
-from jaxseat.models import FoamBlock
 
 RIDE = {"model": "foam_block", "analysis": {"kind": "ride"}, "run": {"progress": False}}
 

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 import jaxseat
 from jaxseat import ConfigError, EquilibriumError, Harmonic, Seat, SeatOccupant, SteadyStateSettings
-from jaxseat.models.seat._statics import (
+from jaxseat.seat._statics import (
     impulse_frequencies,
     linear_modes,
     linear_response,

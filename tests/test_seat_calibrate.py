@@ -16,9 +16,9 @@ import numpy as np
 import pytest
 
 import jaxseat
-from jaxseat import identification as sc
-from jaxseat.models.seat._statics import linear_response, seat_equilibrium, storage_natural_frequencies
+from jaxseat import seat as sc
 from jaxseat.reproduce import PAPER_TARGETS, calibrated_config_toml
+from jaxseat.seat._statics import linear_response, seat_equilibrium, storage_natural_frequencies
 
 CALIBRATED = Path(__file__).resolve().parents[1] / "configs" / "examples" / "seat_frf_calibrated.toml"
 NAMES = ("seat.foam_thickness_bottom", "seat.profile_depth_back")

@@ -15,7 +15,7 @@ import pytest
 
 import jaxseat
 from jaxseat import ConfigError
-from jaxseat.models.seat import (
+from jaxseat.seat import (
     BACK_PIVOT_PARAMETERS,
     HEAD_PARAMETERS,
     BackPivot,
@@ -27,8 +27,9 @@ from jaxseat.models.seat import (
     linear_modes,
     linear_response,
     seat_equilibrium,
+    seat_model,
 )
-from jaxseat.setups import foam_from_spec, get_setup, load_config, schema_tables, seat_model
+from jaxseat.setups import foam_from_spec, get_setup, load_config, schema_tables
 
 DEG = math.pi / 180.0
 REFERENCE = Path(__file__).parent / "data" / "seat_default_reference.json"

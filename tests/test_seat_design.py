@@ -11,7 +11,7 @@ from scipy import stats
 from jaxseat.analyses import linear_seat_value
 from jaxseat.comfort import input_spectrum, road_floor_acceleration
 from jaxseat.foam import FoamParams, table1
-from jaxseat.models import FoamBlock
+from jaxseat.foam_block import FoamBlock
 from jaxseat.reproduce._seat_design import (
     H_TOLERANCE,
     PENALTY_MARGIN,

@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from jaxseat import Harmonic, SteadyStateSettings, sweep
-from jaxseat.models.seat import (
+from jaxseat.seat import (
     BackPivot,
     EquilibriumError,
     Head,

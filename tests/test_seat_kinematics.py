@@ -10,7 +10,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from jaxseat.models.seat import Occupant, Seat, SeatOccupant
+from jaxseat.seat import Occupant, Seat, SeatOccupant
 
 # The paper's structure, and one with every extension (head, pivoting back, a curved back profile,
 # unequal element counts); each structure compiles its own checks.

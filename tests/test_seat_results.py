@@ -8,10 +8,9 @@ import numpy as np
 import pytest
 
 import jaxseat
-from jaxseat.models.seat import Occupant, Seat, SeatOccupant
-from jaxseat.setups import load_config
-from jaxseat.setups._seat import SeatSetup
-from jaxseat.setups._seat_results import (
+from jaxseat.seat import Occupant, Seat, SeatOccupant
+from jaxseat.seat._setup import SeatSetup
+from jaxseat.seat._setup_results import (
     MODE_SCALE,
     MOTIONS,
     mode_labels,
@@ -20,6 +19,7 @@ from jaxseat.setups._seat_results import (
     point_coords,
     segments,
 )
+from jaxseat.setups import load_config
 
 DEG = np.pi / 180.0
 Q_PAPER = (0.1153, 0.1210, 110.41 * DEG, 7.80 * DEG, -31.90 * DEG)
@@ -165,14 +165,14 @@ def test_modes_dataset_labels_the_default_seat():
 
 
 def _capture(monkeypatch, module):
-    """Replace ``module._save`` so the test sees the figure instead of a file."""
+    """Replace ``module.save_png`` so the test sees the figure instead of a file."""
     figs = []
 
     def keep(fig, path, dpi=130):
         figs.append(fig)
         return path
 
-    monkeypatch.setattr(module, "_save", keep)
+    monkeypatch.setattr(module, "save_png", keep)
     return figs
 
 

@@ -108,7 +108,7 @@ def test_defaults_agree_with_the_documentation():
     import inspect
     from pathlib import Path
 
-    from jaxseat.setups._foam_block import FOAM_BLOCK_KEYS
+    from jaxseat.foam_block._setup import FOAM_BLOCK_KEYS
 
     root = Path(__file__).resolve().parents[1]
     default = inspect.signature(jaxseat.FoamBlock).parameters["damping"].default

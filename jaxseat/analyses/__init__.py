@@ -1,7 +1,5 @@
 """Model-agnostic analyses behind run(): frequency response and continuation over any setup."""
 
-from ..setups import build_foam_blocks as build_foam_blocks
-from ..setups import foam_from_spec as foam_from_spec
 from ._frequency_response import frequency_response as frequency_response
 from ._frequency_response import grid_models as grid_models
 from ._peaks import find_peaks as find_peaks

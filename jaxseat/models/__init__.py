@@ -1,4 +1,4 @@
-"""Pure-JAX physics: the foam block here; the seat-occupant model in ``jaxseat.models.seat`` and
-the seated human in ``jaxseat.models.human``."""
+"""Physics shared by the model families: the base of models resting on foam elements
+(``FoamContactModel``) and the seated human (``jaxseat.models.human``), which sits on any seat model."""
 
-from ._foam_block import FoamBlock as FoamBlock
+from ._foam_contact import FoamContactModel as FoamContactModel

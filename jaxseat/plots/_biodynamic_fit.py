@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._common import _pyplot, _save
+from ._common import pyplot, save_png
 
 _LABELS = {
     "apparent_mass": "apparent mass (kg)",
@@ -20,7 +20,7 @@ _LABELS = {
 
 def plot_biodynamic_fit(result, path: str | Path) -> Path:
     """Write the PNG of a ``FitResult`` of biodynamic targets; returns the path."""
-    plt = _pyplot()
+    plt = pyplot()
     d = result.data
     groups = sorted({(str(q), str(a)) for q, a in zip(d["quantity"], d["axis"], strict=True)})
     fig, axes = plt.subplots(3, len(groups), figsize=(5.0 * len(groups), 9.0), squeeze=False, sharex=True)
@@ -49,4 +49,4 @@ def plot_biodynamic_fit(result, path: str | Path) -> Path:
             ax.grid(alpha=0.3)
     fig.suptitle(f"{result.model}: fit to {', '.join(q for q, _ in groups)}")
     fig.tight_layout()
-    return _save(fig, path, dpi=110)
+    return save_png(fig, path, dpi=110)

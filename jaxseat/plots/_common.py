@@ -25,7 +25,7 @@ MM = 1e3  # m -> mm
 STICK_NAMES = {"A": "neck", "B": "hip", "C": "knee", "D": "foot"}  # the seat's stick figure
 
 
-def _pyplot():
+def pyplot():
     import matplotlib
 
     matplotlib.use("Agg")
@@ -34,11 +34,11 @@ def _pyplot():
     return plt
 
 
-def _save(fig, path: str | Path, dpi: int = 130) -> Path:
+def save_png(fig, path: str | Path, dpi: int = 130) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=dpi)
-    _pyplot().close(fig)
+    pyplot().close(fig)
     return path
 
 

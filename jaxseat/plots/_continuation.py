@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from ._common import _pyplot, _save
+from ._common import pyplot, save_png
 
 
 def _runs(mask: np.ndarray):
@@ -67,7 +67,7 @@ def plot_branch(
     """PNG of one branch (no grid dims left); with ``sweep`` (same model and level, dims
     (direction, freq_hz)), its up/down amplitudes and their jumps are drawn over it. ``zoom``
     adds a second panel over that frequency range (Hz)."""
-    plt = _pyplot()
+    plt = pyplot()
     output = output or str(branch["output"].values[0])
     panels = 2 if zoom else 1
     fig, axes = plt.subplots(1, panels, figsize=(6.2 * panels, 4.4), squeeze=False)
@@ -109,4 +109,4 @@ def plot_branch(
     if title:
         fig.suptitle(title, fontsize=10)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_png(fig, path)

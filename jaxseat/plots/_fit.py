@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from ._biodynamic_fit import plot_biodynamic_fit
-from ._common import _pyplot, _save
+from ._common import pyplot, save_png
 
 
 def _conditions(data: dict) -> list[tuple]:
@@ -21,7 +21,7 @@ def plot_fit(result, path: str | Path) -> Path:
     """Write the diagnostics PNG of a ``FitResult``; returns the path."""
     if "quantity" in result.data:
         return plot_biodynamic_fit(result, path)
-    plt = _pyplot()
+    plt = pyplot()
     data = result.data
     panels = sorted({(o, int(h)) for o, h in zip(data["output"], data["harmonic"], strict=True)})
     n = len(panels) + 2
@@ -83,13 +83,13 @@ def plot_fit(result, path: str | Path) -> Path:
     for ax in axes[n:]:
         ax.set_visible(False)
     fig.tight_layout()
-    return _save(fig, path, dpi=110)
+    return save_png(fig, path, dpi=110)
 
 
 def plot_sdof_fit(datasets: dict, results: dict, targets: dict, path: str | Path) -> Path:
     """Experiment (a): the fitted foam-block FRFs (up solid, down dashed) per variant, with the
     paper's peak frequencies as vertical lines."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, len(datasets), figsize=(6.0 * len(datasets), 4.2), squeeze=False)
     for ax, (variant, ds) in zip(axes[0], datasets.items(), strict=True):
         a = ds["amplitude"].sel(harmonic=1)
@@ -109,4 +109,4 @@ def plot_sdof_fit(datasets: dict, results: dict, targets: dict, path: str | Path
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=7)
     fig.tight_layout()
-    return _save(fig, path, dpi=110)
+    return save_png(fig, path, dpi=110)

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from ._common import _pyplot, _save
+from ._common import pyplot, save_png
 
 
 # --- Fig. 1 ------------------------------------------------------------------------------------
@@ -30,7 +30,7 @@ def plot_cyclic(test, path: str | Path, title: str | None = None) -> Path:
     dotted); the elastic polynomial σ_e is drawn thin for reference. Right: the loop width
     (loading minus unloading stress at equal strain) per cycle, which the loops alone hide.
     """
-    plt = _pyplot()
+    plt = pyplot()
     strain = np.asarray(test.strain)
     stress = np.asarray(test.stress) / 1e3
     elastic = np.asarray(test.elastic) / 1e3
@@ -62,7 +62,7 @@ def plot_cyclic(test, path: str | Path, title: str | None = None) -> Path:
     ax2.set_title("loop width per cycle", fontsize=10)
     ax2.legend(fontsize=8)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 # --- Figs. 6 and 7 -----------------------------------------------------------------------------
@@ -76,7 +76,7 @@ def plot_compression(
     ds: xr.Dataset, marked: Sequence[float], path: str | Path, title: str | None = None
 ) -> Path:
     """Static compression (%) against block mass, with ``marked`` masses labeled (Fig. 6)."""
-    plt = _pyplot()
+    plt = pyplot()
     comp = ds["compression"]
     for d in [d for d in comp.dims if d != "mass"]:
         comp = comp.isel({d: 0})
@@ -91,7 +91,7 @@ def plot_compression(
     ax.grid(alpha=0.3)
     ax.set_title(title or "Foam-block static compression", fontsize=10)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def plot_natural_frequency(
@@ -103,7 +103,7 @@ def plot_natural_frequency(
     dynamic form |λ|/2π of the model with the Prony terms (``viscoelastic = true``), else the
     dynamic form of whatever model ``ds`` holds. The ``marked`` masses are labeled.
     """
-    plt = _pyplot()
+    plt = pyplot()
     fn = ds["natural_frequency"]
     if "viscoelastic" in fn.dims:
         el = fn.sel(form="elastic").isel(viscoelastic=0)
@@ -143,4 +143,4 @@ def plot_natural_frequency(
     ax.legend(fontsize=8)
     ax.set_title(title or "Linearized natural frequency of the foam block", fontsize=10)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_png(fig, path)

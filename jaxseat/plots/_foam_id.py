@@ -8,7 +8,7 @@ import numpy as np
 from jaxtyping import ArrayLike, Float
 
 from ..identification import FoamFit, stress_prediction
-from ._common import _pyplot, _save
+from ._common import pyplot, save_png
 
 
 def plot_foam_fit(
@@ -22,7 +22,7 @@ def plot_foam_fit(
     """Write a PNG: (left) recorded stress–strain loop vs the fitted model along the same strain
     history, (right) the loop width Δσ = σ_load − σ_unload vs its stage-1 (Prony) fit. Returns path.
     """
-    plt = _pyplot()
+    plt = pyplot()
     e = np.asarray(strain, float)
     s = np.asarray(stress, float)
     model = np.asarray(stress_prediction(fit.foam, time, e))
@@ -52,4 +52,4 @@ def plot_foam_fit(
     if title:
         fig.suptitle(title, fontsize=11)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_png(fig, path)

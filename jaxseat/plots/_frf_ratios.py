@@ -21,7 +21,7 @@ import xarray as xr
 
 from ..analyses import normalized_apparent_mass
 from ..engine import G
-from ._common import DIRECTION_STYLE, _pyplot, bad_points
+from ._common import DIRECTION_STYLE, bad_points, pyplot
 
 MAX_LINES = 12
 _LINE_DIMS = ("freq_hz", "direction")  # drawn along and styled; every other dimension makes lines
@@ -97,7 +97,7 @@ def plot_ratio_axes(ax, ds: xr.Dataset, da: xr.DataArray, ylabel: str, title: st
     the number of circled points."""
     bad = bad_points(ds) if {"status", "converged"} <= set(ds) else xr.zeros_like(da, dtype=bool)
     freqs = da["freq_hz"].values
-    colors = _pyplot().rcParams["axes.prop_cycle"].by_key()["color"]
+    colors = pyplot().rcParams["axes.prop_cycle"].by_key()["color"]
     n_bad = 0
     for k, (label, line, flags) in enumerate(_lines(da, bad)):
         directions = line["direction"].values if "direction" in line.dims else [None]

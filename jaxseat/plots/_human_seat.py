@@ -9,7 +9,7 @@ import numpy as np
 import xarray as xr
 
 from ..io import read_biodynamic_data
-from ._common import _pyplot, _save
+from ._common import pyplot, save_png
 
 _STYLE = {"mannequin": ("C1", "--"), "person": ("C0", "-")}
 
@@ -17,7 +17,7 @@ _STYLE = {"mannequin": ("C1", "--"), "person": ("C0", "-")}
 def plot_human_on_seat(ds: xr.Dataset, path: str | Path, reference: str | Path | None = None) -> Path:
     """Write the PNG of a ``seated_person`` result (``reference``: a
     biodynamic data file of a normalized apparent mass drawn for comparison); returns the path."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(2, 2, figsize=(11.0, 8.0))
     f = ds["freq_hz"].values
     show = (f >= 0.5) & (f <= 20.0)
@@ -53,4 +53,4 @@ def plot_human_on_seat(ds: xr.Dataset, path: str | Path, reference: str | Path |
     ax.legend(fontsize=8)
     fig.suptitle(ds.attrs.get("title", ""), fontsize=10)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_png(fig, path)

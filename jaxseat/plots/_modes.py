@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from ._common import STICK_NAMES, _pyplot, _save, points_by_letter
+from ._common import STICK_NAMES, points_by_letter, pyplot, save_png
 
 DRAWN_MOTION = 0.08  # m: the largest point displacement of a shape as drawn
 
@@ -75,14 +75,14 @@ def plot_modes(ds: xr.Dataset, path: str | Path, title: str | None = None) -> Pa
     """Natural frequencies per mode (bars, labelled with the dominant motion where the result
     has one) and, with ``mode_displacement`` and ``points``, each mode shape of the last variant
     (the viscoelastic one for the seat) drawn at ±8 cm over the equilibrium; grids: the first point."""
-    plt = _pyplot()
+    plt = pyplot()
     shapes = "mode_displacement" in ds and "points" in ds
     if not shapes:
         fig, ax = plt.subplots(figsize=(7, 4.2))
         _bars(ax, ds)
         ax.set_title(title or "natural frequencies", fontsize=10)
         fig.tight_layout()
-        return _save(fig, path)
+        return save_png(fig, path)
     n = ds.sizes["mode"]
     fig = plt.figure(figsize=(max(8.0, 2.6 * n), 6.4))
     grid = fig.add_gridspec(2, n, height_ratios=(1.0, 1.0))
@@ -110,4 +110,4 @@ def plot_modes(ds: xr.Dataset, path: str | Path, title: str | None = None) -> Pa
     shown = f"shapes: {variant} variant, drawn at {DRAWN_MOTION * 100:g} cm largest point motion"
     fig.suptitle((title or "natural frequencies and mode shapes") + f"\n{shown}", fontsize=10)
     fig.tight_layout(rect=(0, 0.05, 1, 1))
-    return _save(fig, path)
+    return save_png(fig, path)

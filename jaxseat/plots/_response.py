@@ -2,7 +2,7 @@
 
 ``plot_response_axes`` draws one response variable of one Dataset on one matplotlib axes (the
 foam block's Figs. 8 and 9 through ``plot_response_panels``, the seat's Fig. 10 through
-``jaxseat.plots.plot_fig10``); the style is the one of ``jaxseat.plots._common``.
+``jaxseat.seat.plot_fig10``); the style is the one of ``jaxseat.plots._common``.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import numpy as np
 import xarray as xr
 
 from ..analyses import find_peaks
-from ._common import DIRECTION_STYLE, HARMONIC_COLORS, HARMONIC_MARKERS, MM, _pyplot, _save, bad_points
+from ._common import DIRECTION_STYLE, HARMONIC_COLORS, HARMONIC_MARKERS, MM, bad_points, pyplot, save_png
 
 
 def _harmonic_lines(ax, ds: xr.Dataset, var: str, harmonics: Sequence[int], log: bool) -> None:
@@ -199,7 +199,7 @@ def plot_response_panels(
     ``draw(ax) -> circled points`` of panels drawn first, each with its own legend (the seat's
     transmissibility and apparent mass, ``jaxseat.plots._frf_ratios.ratio_panels``).
     """
-    plt = _pyplot()
+    plt = pyplot()
     n = len(extra) + len(panels)
     ncols = ncols or min(n, 3 if n == 3 else 2)
     nrows = -(-n // ncols)
@@ -215,4 +215,4 @@ def plot_response_panels(
     _legend(fig, harmonics, directions, any_bad, fn_label if any(p[2] is not None for p in panels) else None)
     fig.suptitle(title, fontsize=11)
     fig.tight_layout(rect=(0, 0.05, 1, 0.97))
-    return _save(fig, path)
+    return save_png(fig, path)

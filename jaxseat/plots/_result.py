@@ -12,14 +12,14 @@ import numpy as np
 import xarray as xr
 
 from ..io import reference_data_path
-from ._common import _pyplot, _save
+from ..setups import get_setup, setup_names
+from ._common import pyplot, save_png
 from ._continuation import branch_axes
 from ._frf_ratios import ratio_panels
 from ._human_seat import plot_human_on_seat
 from ._modes import plot_modes
 from ._response import plot_response_panels
 from ._ride_result import plot_ride
-from ._seat_geometry import plot_posture
 from ._transient import plot_transient
 
 MAX_PANELS = 12
@@ -84,7 +84,7 @@ def _response(ds: xr.Dataset, path, title) -> Path:
 
 
 def _continuation(ds: xr.Dataset, path, title) -> Path:
-    plt = _pyplot()
+    plt = pyplot()
     output = str(ds["output"].values[0])
     points = _grid_points(ds, _OWN_DIMS)
     fig, ax = plt.subplots(figsize=(7.2, 4.8))
@@ -102,12 +102,12 @@ def _continuation(ds: xr.Dataset, path, title) -> Path:
     ax.set_title(title, fontsize=10)
     rows = -(-len(uniq) // 3)
     fig.tight_layout(rect=(0, 0.04 + 0.045 * rows, 1, 1))
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def _per_point(ds: xr.Dataset, path, title, names: list[str]) -> Path:
     """Scalar variables against the first grid dimension (one panel per variable)."""
-    plt = _pyplot()
+    plt = pyplot()
     names = [n for n in names if n in ds and ds[n].ndim >= 1][:6]
     if not names:
         raise ValueError("plot_result: the Dataset has no per-point variable to plot")
@@ -140,7 +140,7 @@ def _per_point(ds: xr.Dataset, path, title, names: list[str]) -> Path:
             ax.legend(fontsize=7)
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def _cyclic(ds: xr.Dataset, path, title) -> Path:
@@ -177,13 +177,10 @@ def plot_result(ds: xr.Dataset, path: str | Path, title: str | None = None) -> P
         return _continuation(ds, path, title)
     if kind == "frequency_response":
         return _response(ds, path, title)
-    if kind == "equilibrium" and "points" in ds:
-        grid = [d for d in ds["points"].dims if d not in ("point", "xz", "coord", "axis")]
-        one = ds.isel({d: 0 for d in grid})
-        if grid:
-            where = ", ".join(f"{d} = {one[d].values}" for d in grid)
-            title += f" (the first of {int(np.prod([ds.sizes[d] for d in grid]))} grid points: {where})"
-        return plot_posture(one, path, title=title)
+    if ds.attrs.get("model") in setup_names():
+        own = get_setup(ds.attrs["model"]).figure(ds, path, title)
+        if own is not None:
+            return own
     if kind == "modes" and "natural_frequency" in ds:
         return plot_modes(ds, path, title)
     if kind == "natural_frequency" and "natural_frequency" in ds:

@@ -8,12 +8,12 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from ._common import _pyplot, _save
+from ._common import pyplot, save_png
 
 
 def plot_weightings(ds: xr.Dataset, path: str | Path) -> Path:
     """|W(f)| of every weighting in ``ds["magnitude"]`` (dims weighting × freq_hz), log-log."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7.0, 4.4))
     for w in ds["weighting"].values:
         ax.loglog(ds["freq_hz"], ds["magnitude"].sel(weighting=w), label=str(w))
@@ -24,13 +24,13 @@ def plot_weightings(ds: xr.Dataset, path: str | Path) -> Path:
     ax.legend(ncol=4, fontsize=8, loc="lower center")
     ax.set_title("ISO 2631-1 / ISO 8041-1 frequency weightings", fontsize=10)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def plot_ride_record(ds: xr.Dataset, path: str | Path) -> Path:
     """Floor and seat Wk-weighted accelerations (top) and their 1 s running r.m.s. (bottom) over
     ``time``; variables ``floor_w``, ``seat_w``, ``floor_running_rms``, ``seat_running_rms`` (m/s²)."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(7.5, 5.6), sharex=True)
     t = ds["time"].values
     for name, lab, c in (("floor", "floor", "tab:gray"), ("seat", "seat (H-point)", "tab:red")):
@@ -44,13 +44,13 @@ def plot_ride_record(ds: xr.Dataset, path: str | Path) -> Path:
         a.legend(fontsize=8, loc="upper right")
     a1.set_title(ds.attrs.get("title", "seat ride"), fontsize=10)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def plot_seat_vs_thickness(ds: xr.Dataset, path: str | Path) -> Path:
     """SEAT against cushion foam thickness: ``SEAT_linear`` on the grid ``thickness_mm`` (line) and
     ``SEAT_time`` on ``thickness_time_mm`` (points, mean over seeds, error bars the seed range)."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     ax.plot(ds["thickness_mm"], ds["SEAT_linear"], "-", color="black", label="spectral shortcut (linearized)")
     if "SEAT_time" in ds:
@@ -67,13 +67,13 @@ def plot_seat_vs_thickness(ds: xr.Dataset, path: str | Path) -> Path:
     ax.legend(fontsize=8)
     ax.set_title(ds.attrs.get("title", "SEAT against foam thickness"), fontsize=10)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def plot_seat_design(ds: xr.Dataset, path: str | Path) -> Path:
     """Per ``input``: |T(f)| of the H-point before/after the design (left axis) and the floor PSD
     (right axis, (m/s²)²/Hz); variables ``transmissibility`` (dims input × design × freq_hz), ``psd``."""
-    plt = _pyplot()
+    plt = pyplot()
     inputs = list(ds["input"].values)
     fig, axes = plt.subplots(1, len(inputs), figsize=(6.0 * len(inputs), 4.3), squeeze=False)
     for ax, name in zip(axes[0], inputs, strict=True):
@@ -97,13 +97,13 @@ def plot_seat_design(ds: xr.Dataset, path: str | Path) -> Path:
         ax.legend(h1 + h2, l1 + l2, fontsize=8, loc="upper left")
         ax.set_title(f"input {name}", fontsize=10)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def plot_resonance_vs_level(ds: xr.Dataset, path: str | Path) -> Path:
     """Resonance frequency of the apparent mass (``resonance_hz``, dims model × level) against the
     excitation level (``level`` in g), one line per model."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.0, 4.0))
     for m in ds["model"].values:
         r = ds["resonance_hz"].sel(model=m)
@@ -116,13 +116,13 @@ def plot_resonance_vs_level(ds: xr.Dataset, path: str | Path) -> Path:
     ax.legend(fontsize=8)
     ax.set_title("resonance of the apparent mass against excitation level", fontsize=10)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def plot_normalized_apparent_mass(panels, path: str | Path) -> Path:
     """One panel per (title, DataArray of the normalized apparent mass with dims accel_g × freq_hz,
     resonance DataArray over accel_g): a curve per level, its resonance marked."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, len(panels), figsize=(5.4 * len(panels), 4.0), squeeze=False)
     for ax, (title, nam, res) in zip(axes[0], panels, strict=True):
         for g in nam["accel_g"].values:
@@ -136,4 +136,4 @@ def plot_normalized_apparent_mass(panels, path: str | Path) -> Path:
         ax.legend(fontsize=8, title="peak base accel.", title_fontsize=8)
         ax.set_title(title, fontsize=10)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_png(fig, path)

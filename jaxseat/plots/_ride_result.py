@@ -14,7 +14,7 @@ import xarray as xr
 
 from ..analyses import MAX_LISTED, left_text, out_of_range_rides, value_text
 from ..engine import Status
-from ._common import _pyplot, _save
+from ._common import pyplot, save_png
 
 _MARKERS = ("o", "s", "^", "x", "v", "D")
 _LEFT = "left the valid range (metrics NaN)"
@@ -127,7 +127,7 @@ def _metric_panel(ax, ds: xr.Dataset, names: list[str], ylabel: str, rides=()) -
 
 def plot_ride(ds: xr.Dataset, path: str | Path, title: str | None = None) -> Path:
     """Signals (first grid point), SEAT values and weighted r.m.s. of a ride result."""
-    plt = _pyplot()
+    plt = pyplot()
     signals = [k for k, v in ds.data_vars.items() if "time" in v.dims and v.dtype.kind == "f"]
     seats = [k for k in ("SEAT", "SEAT_vdv", "SEAT_linear") if k in ds and ds[k].ndim >= 1]
     rms = "weighted_rms" if "weighted_rms" in ds and ds["weighted_rms"].ndim >= 1 else None
@@ -163,4 +163,4 @@ def plot_ride(ds: xr.Dataset, path: str | Path, title: str | None = None) -> Pat
         )
         bottom = 0.07
     fig.tight_layout(rect=(0, bottom, 1, 1))
-    return _save(fig, path)
+    return save_png(fig, path)

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from ._common import MM, STICK_NAMES, _pyplot, _save, points_by_letter
+from ._common import MM, STICK_NAMES, points_by_letter, pyplot, save_png
 
 
 def _points_panel(ax, ds: xr.Dataset) -> None:
@@ -50,7 +50,7 @@ def _energy_panel(ax, ds: xr.Dataset) -> None:
 
 def plot_transient(ds: xr.Dataset, path: str | Path, title: str | None = None) -> Path:
     """Point motions and body angles relative to the start, the floor force and the energies."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
     _points_panel(axes[0, 0], ds)
     if "segment_angle" in ds:
@@ -69,4 +69,4 @@ def plot_transient(ds: xr.Dataset, path: str | Path, title: str | None = None) -
         bad = " (no finite values)"
     fig.suptitle((title or "transient") + bad, fontsize=10)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_png(fig, path)

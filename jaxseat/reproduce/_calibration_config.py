@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 import tomli_w
 
-from ..identification import CalibrationResult
+from ..seat import CalibrationResult
 from ..setups import load_config
 
 SCRIPT = "experiments/calibrate_seat.py"
@@ -47,7 +47,7 @@ def _mark(group: str, subs: Sequence[str], names: Sequence[str], prefix: str) ->
 def _header(result: CalibrationResult, report: str) -> list[str]:
     lines = [
         "# Seat-occupant H-point frequency response, seat geometry calibrated to the paper's Fig. 10.",
-        f"# Calibrated by {SCRIPT} (jaxseat.identification.calibrate_seat): the unpublished",
+        f"# Calibrated by {SCRIPT} (jaxseat.seat.calibrate_seat): the unpublished",
         '# geometry marked "calibrated" was fitted, within stated bounds, so that the closed-form linear',
         "# H-point FRF at 0.02 g (complex Prony modulus, c = 40 N s/m) peaks at the paper's frequencies.",
         "# Targets and linear residuals (located peak - target):",

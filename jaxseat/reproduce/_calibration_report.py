@@ -1,6 +1,6 @@
 """Experiment (b), run and report: calibrate the unpublished seat geometry to the Fig. 10 peaks.
 
-The fit (``jaxseat.identification.calibrate_seat``) runs on the closed-form linear FRF in two
+The fit (``jaxseat.seat.calibrate_seat``) runs on the closed-form linear FRF in two
 stages (``_calibration_setup``):
 
 1. foam thickness, profile depths and centre-of-mass fractions (7 values) on the four peak
@@ -26,8 +26,14 @@ from pathlib import Path
 import numpy as np
 
 from ..analyses import run
-from ..identification import PARAMETERS, CalibrationResult, base_model_from_config, calibrate_seat, linear_frf
-from ..plots import plot_calibration
+from ..seat import (
+    PARAMETERS,
+    CalibrationResult,
+    base_model_from_config,
+    calibrate_seat,
+    linear_frf,
+    plot_calibration,
+)
 from ..setups import load_config
 from ._calibration_config import calibrated_config_toml
 from ._calibration_prose import discussion, report_text
@@ -159,7 +165,7 @@ def calibrate_seat_report(
     ``configs/examples/seat_frf.toml`` spells out); ``config_path`` is where the calibrated
     config goes (default ``<out_dir>/seat_frf_calibrated.toml``); paths in the report and the
     config header are shown relative to ``root`` (default: as given). ``fit_options`` override
-    the experiment's ``jaxseat.identification.calibrate_seat`` options (e.g. fewer steps for
+    the experiment's ``jaxseat.seat.calibrate_seat`` options (e.g. fewer steps for
     a quick check). Returns the summary written to ``<out_dir>/seat_calibration.json``.
     """
     t_total = time.perf_counter()

@@ -3,7 +3,7 @@
 The paper's Fig. 10 (0.02 g, c = 40 N s/m) puts the H-point peaks at 6.25 Hz and 10.75 Hz
 vertically and at 6.75 Hz and 10.75 Hz fore-aft, the vertical response about 10× the fore-aft one.
 The geometry that sets the foam stiffness seen by each mode is not published, so it is calibrated
-(``jaxseat.identification.calibrate_seat``) to those peaks. The four undamped modes assign
+(``jaxseat.seat.calibrate_seat``) to those peaks. The four undamped modes assign
 each target to a mode: the 10.75 Hz peaks to the highest (bounce) mode, the 6.25 / 6.75 Hz peaks
 to modes 2–3. Mode 1, the fore-aft rocking on the rigid back (≈2.7 Hz for the defaults), has no
 counterpart in Fig. 10 and is left out.
@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from ..analyses import find_peaks
-from ..identification import DEFAULT_NAMES, ObjectiveSettings, PeakTarget
+from ..seat import DEFAULT_NAMES, ObjectiveSettings, PeakTarget
 from ..setups import load_config
 
 PAPER_TARGETS = (

@@ -7,7 +7,7 @@ lanes of a variant go through one vmapped program) settles from the generic post
 settling, as ``seat_equilibrium`` does, then Newton. Each next back angle starts from the lane's
 equilibrium at the previous one (warm start): an energy descent that cannot stop at a saddle
 (``descend``), then Newton. A point whose Newton solve does not converge, or whose equilibrium
-is unstable or implausible (``jaxseat.models.seat.check_equilibrium``), is flagged by its
+is unstable or implausible (``jaxseat.seat.check_equilibrium``), is flagged by its
 status (``STATUS``) and kept; its neighbour then starts from the lane's last converged solution.
 
 Per point: the H-point (m), the bottom and back foam strains (max and mean over the elements in
@@ -31,7 +31,7 @@ import numpy as np
 import xarray as xr
 
 from ..io import to_netcdf
-from ..models.seat import (
+from ..seat import (
     Occupant,
     Seat,
     SeatOccupant,
@@ -39,9 +39,9 @@ from ..models.seat import (
     initial_posture,
     linear_modes,
     linear_response,
+    plot_posture_study,
     settle,
 )
-from ..plots import plot_posture_study
 from ._common import logger, rounded
 from ._posture_claims import claims, mannequin_table
 

@@ -37,9 +37,8 @@ from ..comfort import (
     weighted,
 )
 from ..comfort import weighting as weighting_response
-from ..identification import base_model_from_config
 from ..io import to_netcdf
-from ..models.seat import Equilibrium
+from ..seat import Equilibrium, base_model_from_config
 from ._common import logger, rounded
 from ._seat_design import HIP_Z, design_model, ride_config, theta_default
 

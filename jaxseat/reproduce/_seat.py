@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from .. import plots
+from .. import seat
 from ..analyses import find_peaks, run
 from ._common import logger, rounded, write_dataset
 
@@ -256,7 +256,7 @@ def seat_figures(outdir: Path, progress: bool = True) -> tuple[dict, xr.Dataset]
     t0 = time.perf_counter()
     eq = run(equilibrium_config(), progress=False)
     write_dataset(eq, outdir / "seat_posture", "static equilibrium of the default seat-occupant model")
-    plots.plot_posture(eq, outdir / "seat_posture.png")
+    seat.plot_posture(eq, outdir / "seat_posture.png")
     summary["equilibrium"] = measure_equilibrium(eq)
     walls["equilibrium"] = rounded(time.perf_counter() - t0)
     log("seat_posture.png  static equilibrium", t0)
@@ -264,7 +264,7 @@ def seat_figures(outdir: Path, progress: bool = True) -> tuple[dict, xr.Dataset]
     t0 = time.perf_counter()
     md = run(modes_config(), progress=False)
     write_dataset(md, outdir / "seat_modes", "undamped modes, both variants, both methods")
-    plots.modes_table(md, outdir / "seat_modes.md")
+    seat.modes_table(md, outdir / "seat_modes.md")
     summary["modes"] = measure_modes(md)
     walls["modes"] = rounded(time.perf_counter() - t0)
     log("seat_modes.md  natural frequencies", t0)
@@ -284,7 +284,7 @@ def seat_figures(outdir: Path, progress: bool = True) -> tuple[dict, xr.Dataset]
     flags = [v for v in ("converged", "status", "liftoff_fraction", "max_strain") if v in fr]
     hip = [v for v in fr.data_vars if v.startswith("hip_")]
     write_dataset(fr[hip + flags].sel(accel_g=g0), outdir / "fig10_hpoint_frf", f"accel_g = {g0:g}, H-point")
-    plots.plot_fig10(fr, outdir / "fig10_hpoint_frf.png", accel_g=g0, modes_hz=modes_hz)
+    seat.plot_fig10(fr, outdir / "fig10_hpoint_frf.png", accel_g=g0, modes_hz=modes_hz)
 
     f11 = _fig11_freqs(resp[f"fig10_{g0:g}g"])
     summary["fig11_freqs_hz"] = f11
@@ -292,11 +292,11 @@ def seat_figures(outdir: Path, progress: bool = True) -> tuple[dict, xr.Dataset]
     sel11 = fr[ods + flags].sel(accel_g=g0).sel(freq_hz=f11)
     sel11["equilibrium_points"] = fr["equilibrium_points"]
     write_dataset(sel11, outdir / "fig11_deflection_shapes", f"accel_g = {g0:g}, the detected H-point peaks")
-    plots.plot_fig11(fr, outdir / "fig11_deflection_shapes.png", f11, accel_g=g0)
+    seat.plot_fig11(fr, outdir / "fig11_deflection_shapes.png", f11, accel_g=g0)
 
     sth = [v for v in fr.data_vars if v.startswith(("sth_", "neck_z", "apparent_mass"))]
     write_dataset(fr[sth + flags], outdir / "fig12_sth", "all levels: neck-point transmissibility")
-    plots.plot_fig12(fr, outdir / "fig12_sth.png")
+    seat.plot_fig12(fr, outdir / "fig12_sth.png")
     walls["figures"] = rounded(time.perf_counter() - t0)
     qual = summary["quality"]
     log(

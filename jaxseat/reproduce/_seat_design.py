@@ -46,18 +46,10 @@ from ..comfort import (
     road_time_psd,
 )
 from ..foam import TABLE1_A, TABLE1_K
-from ..identification import (
-    Bounded,
-    OptimizerSettings,
-    base_model_from_config,
-    drive,
-    physical,
-    settle_equilibrium,
-    unconstrained,
-)
+from ..identification import Bounded, OptimizerSettings, drive, physical, unconstrained
 from ..io import to_netcdf
-from ..models.seat import Equilibrium, SeatOccupant
 from ..plots import plot_seat_design
+from ..seat import Equilibrium, SeatOccupant, base_model_from_config, settle_equilibrium
 from ._common import logger
 
 DESIGN_PARAMETERS = (

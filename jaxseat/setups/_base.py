@@ -110,6 +110,11 @@ class Setup(eqx.Module):
         model derives from its config."""
         return {}
 
+    def figure(self, ds: xr.Dataset, path, title: str):
+        """The model's own figure of a result (a ``pathlib.Path``), or None for the generic one
+        ``jaxseat.plots.plot_result`` draws. The seat draws its equilibrium posture here."""
+        return None
+
     def outputs_for(self, spec: RunSpec) -> tuple[tuple[str, ...], tuple[str, ...]]:
         """(names, units) of the outputs of the run's models (default: the model class's; a
         model whose outputs depend on its config overrides this)."""

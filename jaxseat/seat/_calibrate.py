@@ -23,11 +23,10 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from ..models.seat import EquilibriumError, EquilibriumReport
-from ._driver import OptimizerSettings
-from ._seat_linear import base_model_from_config, continue_equilibrium, linear_peaks, settle_equilibrium
-from ._seat_objective import ObjectiveSettings
-from ._seat_parameters import (
+from ..identification import OptimizerSettings, unconstrained
+from ._calibrate_linear import base_model_from_config, continue_equilibrium, linear_peaks, settle_equilibrium
+from ._calibrate_objective import ObjectiveSettings
+from ._calibrate_parameters import (
     DEFAULT_NAMES,
     PeakTarget,
     apply_parameters,
@@ -35,7 +34,7 @@ from ._seat_parameters import (
     bounded_parameters,
     parameter_values,
 )
-from ._seat_problem import (
+from ._calibrate_problem import (
     StartResult,
     _diagnostics,
     _finish,
@@ -46,7 +45,8 @@ from ._seat_problem import (
     _summary_peaks,
     optimize_starts,
 )
-from ._transforms import unconstrained
+from ._settle import EquilibriumError
+from ._statics import EquilibriumReport
 
 
 @dataclasses.dataclass

@@ -163,7 +163,7 @@ class Occupant(eqx.Module):
         """An occupant of total body mass ``mass`` (kg) and stature ``stature`` (m).
 
         Segment masses, lengths, centres of mass and inertias follow the anthropometric ratios of
-        ``jaxseat.models.seat.body_segments`` (which also returns every derived value).
+        ``jaxseat.seat.body_segments`` (which also returns every derived value).
         ``head=True`` adds the head of those ratios; a ``Head`` is used as given.
         """
         return cls.from_segments(body_segments(mass, stature, proportions), head)

@@ -31,9 +31,9 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
-from ...engine import G, Harmonic, solve_bordered
-from ...foam import FoamParams, prony_rate, table1
-from .._foam_contact import FoamContactModel
+from ..engine import G, Harmonic, solve_bordered
+from ..foam import FoamParams, prony_rate, table1
+from ..models import FoamContactModel
 from ._bodies import Occupant as Occupant
 from ._bodies import _f
 from ._elements import SeatElements

@@ -15,8 +15,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from ..models.seat import FLOOR_SHAPE_DIVISOR
-from ._common import STICK_NAMES, _pyplot, _save, points_by_letter
+from ..plots import STICK_NAMES, points_by_letter, pyplot, save_png
+from ._support import FLOOR_SHAPE_DIVISOR
 
 STICK_POINTS = ("A", "B", "C", "D")  # neck, hip, knee, foot
 DEFAULT_GEOMETRY = dict(seat_pan=4.0, seat_back=110.0, floor_pan=40.0, corner_x=0.899, depth=0.163)
@@ -181,7 +181,7 @@ def plot_posture(eq_ds: xr.Dataset, path: str | Path, title: str | None = None) 
     from its ``element_body_*`` / ``element_base_*`` end points (none when it has no such
     variables).
     """
-    plt = _pyplot()
+    plt = pyplot()
     pts = eq_ds["points"]
     pxz = points_by_letter(pts)
     geo = seat_geometry(eq_ds)
@@ -215,4 +215,4 @@ def plot_posture(eq_ds: xr.Dataset, path: str | Path, title: str | None = None) 
     ax.set_title(title or "Seat-occupant static equilibrium (seat frame)", fontsize=10)
     fig.legend(*ax.get_legend_handles_labels(), loc="lower center", ncol=3, fontsize=8, frameon=False)
     fig.tight_layout(rect=(0, 0.07, 1, 1))
-    return _save(fig, path)
+    return save_png(fig, path)

@@ -12,10 +12,19 @@ import xarray as xr
 from ..engine import G
 from ..foam import FoamParams, max_supported_stress
 from ..io import ConfigError, Key, RunSpec, coords_for, nonneg, positive, unflatten, variable
-from ..models import FoamBlock
-from ._address import Address, config_setter, leaf
-from ._base import point_values
-from ._foam import CYCLIC_KEYS, FoamModelSetup, cyclic_dataset, cyclic_raw, foam_from_spec
+from ..setups import (
+    CYCLIC_KEYS,
+    Address,
+    FoamModelSetup,
+    config_setter,
+    cyclic_dataset,
+    cyclic_raw,
+    foam_from_spec,
+    leaf,
+    point_values,
+    register_setup,
+)
+from ._model import FoamBlock
 
 FOAM_BLOCK_KEYS = {
     "mass": Key("grid_float", 2.5, "kg", positive, "> 0", "block mass"),
@@ -150,3 +159,6 @@ class FoamBlockSetup(FoamModelSetup):
                 f"foam_block.{name}", unit, sm, gm, config_setter("foam_block", name)
             )
         return out
+
+
+register_setup(FoamBlockSetup)

@@ -4,7 +4,7 @@ Every function takes labeled results of ``jaxseat.run`` with ``model = "seat_occ
 (``xarray.Dataset``), writes one PNG (or, for ``modes_table``, one Markdown file) and returns
 its path. The style follows ``jaxseat.plots._common``: harmonics 1, 2, 3 drawn with x, + and o;
 failed or non-converged steady states circled in red. The posture figure and the seat geometry are
-in ``jaxseat.plots._seat_geometry``.
+in ``jaxseat.seat._plot_geometry``.
 """
 
 from __future__ import annotations
@@ -15,9 +15,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from ._common import MM, STICK_NAMES, _pyplot, _save, bad_points, points_by_letter
-from ._response import plot_response_axes
-from ._seat_geometry import STICK_POINTS, _draw_seat, _finish_geometry_axes, _window, seat_geometry
+from ..plots import MM, STICK_NAMES, bad_points, plot_response_axes, points_by_letter, pyplot, save_png
+from ._plot_geometry import STICK_POINTS, _draw_seat, _finish_geometry_axes, _window, seat_geometry
 
 STH_MARKERS = ("*", "s", "x", "^", "v", "D")  # 0.02 g (*), 0.05 g (open square), 0.1 g (x), then more
 STH_COLORS = ("black", "tab:blue", "tab:red", "tab:green", "tab:purple", "tab:brown")
@@ -45,7 +44,7 @@ def plot_fig10(
     and fore-aft (``hip_x``) harmonic amplitudes on a log axis, the ``n_peaks`` largest local
     maxima of harmonic 1 marked with their frequency; ``modes_hz`` drawn as dotted lines. The
     axis spans ``floor_decades`` decades below the largest harmonic-1 amplitude."""
-    plt = _pyplot()
+    plt = pyplot()
     ds = _level(fr_ds, accel_g)
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.6), sharey=True)
     for ax, var, label in zip(axes, ("hip_z", "hip_x"), ("(a) vertical ζ", "(b) fore-aft ξ"), strict=True):
@@ -69,7 +68,7 @@ def plot_fig10(
     lvl = float(ds["accel_g"]) if "accel_g" in ds.coords else accel_g
     fig.suptitle(title or f"Fig. 10: H-point frequency response, {lvl:g} g base acceleration", fontsize=11)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 # --- Fig. 11 -----------------------------------------------------------------------------------
@@ -158,7 +157,7 @@ def plot_fig11(
     that draws the largest point amplitude at about ``display_motion`` metres. Thin grey ellipses
     are the point paths over a cycle.
     """
-    plt = _pyplot()
+    plt = pyplot()
     ds = _level(fr_ds, accel_g)
     if "direction" in ds.dims:
         ds = ds.isel(direction=0)
@@ -189,14 +188,14 @@ def plot_fig11(
         title or f"Fig. 11: operating deflection shapes (harmonic 1, absolute motion), {lvl:g} g", fontsize=11
     )
     fig.tight_layout()
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 # --- Fig. 12 -----------------------------------------------------------------------------------
 def plot_fig12(fr_ds: xr.Dataset, path: str | Path, title: str | None = None) -> Path:
     """Seat-to-head transmissibility (Fig. 12): |A_neck,z| / |z| for each base level (markers
     *, □, x), and in a second panel the cross-axis ratio |A_neck,x| / |z|."""
-    plt = _pyplot()
+    plt = pyplot()
     ds = fr_ds
     if "direction" in ds.dims:
         ds = ds.isel(direction=0)
@@ -239,7 +238,7 @@ def plot_fig12(fr_ds: xr.Dataset, path: str | Path, title: str | None = None) ->
     axes[0].legend(fontsize=8)
     fig.suptitle(title or "Fig. 12: seat-to-head (neck point) transmissibility", fontsize=11)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 # --- modes table -------------------------------------------------------------------------------

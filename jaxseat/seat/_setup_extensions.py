@@ -19,17 +19,9 @@ import equinox as eqx
 import jax.numpy as jnp
 
 from ..io import ConfigError, Key, Table, nonneg, positive, table_values
-from ..models.seat import (
-    BACK_PIVOT_PARAMETERS,
-    HEAD_PARAMETERS,
-    MASS_RANGE,
-    PRESETS,
-    STATURE_RANGE,
-    back_pivot_from_params,
-    body_segments,
-    head_from_params,
-)
-from ._address import Address, config_setter
+from ..setups import Address, config_setter
+from ._anthropometry import MASS_RANGE, PRESETS, STATURE_RANGE, body_segments
+from ._params import BACK_PIVOT_PARAMETERS, HEAD_PARAMETERS, back_pivot_from_params, head_from_params
 
 DEG_PER_RAD = 180.0 / 3.141592653589793
 HEAD_SOURCE = "the mannequin's head (Winter's ratios); with occupant.body, that body's head"

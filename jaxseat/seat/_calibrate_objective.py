@@ -39,8 +39,8 @@ from jaxtyping import Array, Float
 
 from ..engine import G, solve_small
 from ..foam import tangent_modulus
-from ..models.seat import Equilibrium, SeatOccupant, reduced_eigen
-from ._seat_parameters import OUTPUT_INDEX, PeakTarget, apply_parameters
+from ._calibrate_parameters import OUTPUT_INDEX, PeakTarget, apply_parameters
+from ._model import Equilibrium, SeatOccupant, reduced_eigen
 
 DEG = math.pi / 180.0
 

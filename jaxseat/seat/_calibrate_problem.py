@@ -20,11 +20,19 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..models.seat import EquilibriumError, EquilibriumReport, seat_equilibrium
-from ._driver import OptimizerSettings, Optimum, drive
-from ._seat_objective import objective_value_and_grad
-from ._seat_parameters import apply_parameters
-from ._transforms import Bounded, latin_hypercube, physical, unconstrained
+from ..identification import (
+    Bounded,
+    OptimizerSettings,
+    Optimum,
+    drive,
+    latin_hypercube,
+    physical,
+    unconstrained,
+)
+from ._calibrate_objective import objective_value_and_grad
+from ._calibrate_parameters import apply_parameters
+from ._settle import EquilibriumError
+from ._statics import EquilibriumReport, seat_equilibrium
 
 BRANCH_STEP_M = 0.005  # largest hip move (m) between accepted iterates: more is a branch jump
 BRANCH_STEP_RAD = 0.05  # largest segment rotation (rad, ≈ 3°) between accepted iterates

@@ -25,8 +25,8 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from ...engine import solve_small
-from ...foam import FoamParams, elastic_stress
+from ..engine import solve_small
+from ..foam import FoamParams, elastic_stress
 from ._linear import RESIDUAL_RTOL
 from ._model import Equilibrium, SeatOccupant, reduced_eigen
 from ._settle import (
@@ -322,7 +322,7 @@ def _impulse_record(model: SeatOccupant, eq: Equilibrium, v0, duration: float, d
     ns = model.seat.n_elements * model.foam.n_prony
     nq = model.n_q
     y0 = jnp.concatenate([jnp.zeros(nq), v0, jnp.zeros(ns)])
-    from ...engine import Harmonic
+    from ..engine import Harmonic
 
     still = Harmonic(jnp.asarray(1.0), jnp.asarray(0.0))
     sol = diffrax.diffeqsolve(
@@ -408,7 +408,7 @@ def linear_response(model: SeatOccupant, eq: Equilibrium, freq_hz, accel) -> Arr
 def storage_natural_frequencies(model: SeatOccupant, eq: Equilibrium, iterations: int = 30) -> Array:
     """Natural frequencies (Hz) with the Prony storage modulus taken at each mode's own frequency:
     the fixed points f_k = f_k(E'(2π f_k)), by fixed-point iteration from the elastic values."""
-    from ...foam import storage_loss_modulus
+    from ..foam import storage_loss_modulus
 
     f0, _ = model.modes(eq, 0.0)
 

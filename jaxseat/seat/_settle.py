@@ -17,7 +17,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from ...engine import solve_bordered
+from ..engine import solve_bordered
 from ._linear import Equilibrium
 
 SeatOccupant = eqx.Module  # annotation only: any seat-occupant model (the class imports this module)

@@ -1,6 +1,6 @@
 """Figure of the seat-geometry calibration (experiment (b)): H-point FRF before and after.
 
-Matplotlib is imported lazily (Agg backend) through ``jaxseat.plots._common._pyplot``.
+Matplotlib is imported lazily (Agg backend) through ``jaxseat.plots._common.pyplot``.
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from ._common import MM, _pyplot, _save
+from ..plots import MM, pyplot, save_png
 
 PANELS = (("hip_z", "(a) vertical ζ"), ("hip_x", "(b) fore-aft ξ"))
 STYLE = {
@@ -49,7 +49,7 @@ def plot_calibration(
         accel_g: the level (g) to select from the datasets and to print in the title.
         title: figure title.
     """
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.6), sharey=True)
     f = np.asarray(freqs_hz, dtype=float)
     tops = []
@@ -104,7 +104,7 @@ def plot_calibration(
         fontsize=11,
     )
     fig.tight_layout()
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 __all__ = ["plot_calibration"]

@@ -17,7 +17,7 @@ from jaxtyping import Array, ArrayLike, Float
 
 from ..engine import G, Harmonic, check_field
 from ..foam import FoamParams, elastic_stress, prony_rate, table1, tangent_modulus, total_stress
-from ._foam_contact import FoamContactModel
+from ..models import FoamContactModel
 
 BLOCK_SIDE = 0.0762  # m, the paper's 3-inch cube
 

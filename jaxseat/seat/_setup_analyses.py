@@ -13,18 +13,11 @@ import xarray as xr
 from ..engine import G, Harmonic
 from ..foam import FoamParams
 from ..io import ConfigError, Key, RunSpec, coords_for, nonneg, positive, unflatten, variable
-from ..models.seat import (
-    EquilibriumError,
-    EquilibriumReport,
-    SeatOccupant,
-    impulse_frequencies,
-    linear_modes,
-    seat_equilibrium,
-    undamped_variant,
-)
-from ._base import point_values
-from ._seat_config import excitation_axis, point_dicts, seat_model
-from ._seat_results import (
+from ..setups import point_values
+from ._model import SeatOccupant
+from ._settle import EquilibriumError
+from ._setup_config import excitation_axis, point_dicts, seat_model
+from ._setup_results import (
     MODE_SCALE,
     MOTIONS,
     coordinate_coords,
@@ -40,6 +33,7 @@ from ._seat_results import (
     segment_angles_deg,
     segment_coords,
 )
+from ._statics import EquilibriumReport, impulse_frequencies, linear_modes, seat_equilibrium, undamped_variant
 
 VARIANTS = ("elastic", "viscoelastic")
 

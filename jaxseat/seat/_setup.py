@@ -13,12 +13,18 @@ import numpy as np
 import xarray as xr
 
 from ..io import ConfigError, ModelSection, RunSpec, unflatten, variable
-from ..models.seat import SeatOccupant, output_names, output_units
-from ._address import Address
-from ._base import model_parameters, point_values
-from ._foam import FoamModelSetup, foam_from_spec
-from ._human import SEATED_PERSON_KEYS
-from ._seat_analyses import (
+from ..setups import (
+    SEATED_PERSON_KEYS,
+    Address,
+    FoamModelSetup,
+    foam_from_spec,
+    model_parameters,
+    point_values,
+    register_setup,
+)
+from ._model import SeatOccupant, output_names, output_units
+from ._plot_geometry import plot_posture
+from ._setup_analyses import (
     TRANSIENT_KEYS,
     _equilibrium_dataset,
     _models_at_equilibrium,
@@ -26,7 +32,7 @@ from ._seat_analyses import (
     _transient_dataset,
     equilibria,
 )
-from ._seat_config import (
+from ._setup_config import (
     OCCUPANT_GROUPS,
     OCCUPANT_KEYS,
     SEAT_KEYS,
@@ -37,8 +43,8 @@ from ._seat_config import (
     seat_addresses,
     seat_model,
 )
-from ._seat_extensions import derived_attrs
-from ._seat_results import SEGMENT_OF, coordinate_coords, point_coords, q_units, segment_coords
+from ._setup_extensions import derived_attrs
+from ._setup_results import SEGMENT_OF, coordinate_coords, point_coords, q_units, segment_coords
 
 POINT_LABELS = ("A", "B", "C", "D")  # neck, hip, knee, foot (see _seat_results.POINT_NAMES)
 # outputs stored as <name>, <name>_phase (head_x with a head)
@@ -310,6 +316,17 @@ class SeatSetup(FoamModelSetup):
         ds.attrs["wall_time_s"] = time.perf_counter() - t0
         return ds
 
+    def figure(self, ds: xr.Dataset, path, title: str):
+        """An equilibrium result with body points: the posture of its first grid point."""
+        if ds.attrs.get("analysis") != "equilibrium" or "points" not in ds:
+            return None
+        grid = [d for d in ds["points"].dims if d not in ("point", "xz", "coord", "axis")]
+        one = ds.isel({d: 0 for d in grid})
+        if grid:
+            where = ", ".join(f"{d} = {one[d].values}" for d in grid)
+            title += f" (the first of {int(np.prod([ds.sizes[d] for d in grid]))} grid points: {where})"
+        return plot_posture(one, path, title=title)
+
     def response_variables(self, spec: RunSpec, grid: dict, coeffs: np.ndarray, accels: np.ndarray, models):
         """The seat's per-output variables (relative hip/neck motion, absolute neck_z,
         transmissibilities, apparent mass, point motions, angles) and its equilibria."""
@@ -384,3 +401,6 @@ class SeatSetup(FoamModelSetup):
 
     def own_addresses(self) -> dict[str, Address]:
         return seat_addresses()
+
+
+register_setup(SeatSetup)

@@ -30,9 +30,9 @@ from ..io import (
     positive,
     validate_value,
 )
-from ..models.seat import FLOOR_SHAPE_DIVISOR, Occupant, Seat, SeatOccupant, initial_posture
-from ._address import Address, config_setter, element, leaf
-from ._seat_extensions import (
+from ..setups import Address, config_setter, element, leaf
+from ._model import Occupant, Seat, SeatOccupant, initial_posture
+from ._setup_extensions import (
     OCCUPANT_TABLES,
     SEAT_TABLES,
     extension_addresses,
@@ -40,6 +40,7 @@ from ._seat_extensions import (
     parse_extensions,
     segment_values,
 )
+from ._support import FLOOR_SHAPE_DIVISOR
 
 SEGMENTS = ("torso", "femur", "shin")
 DEG = math.pi / 180.0

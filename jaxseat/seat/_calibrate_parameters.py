@@ -18,9 +18,9 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
-from ..models.seat import SeatOccupant
-from ._address import Address, addresses, apply
-from ._transforms import Bounded
+from ..identification import Address, Bounded, apply
+from ._model import SeatOccupant
+from ._setup import SeatSetup
 
 OUTPUT_INDEX = {"hip_x": 0, "hip_z": 1}  # coordinates ξ, ζ of q: the H-point relative to the seat
 
@@ -157,7 +157,7 @@ DEFAULT_NAMES = (
 )
 
 
-_ADDRESSES = addresses("seat_occupant", 0, 0)  # built once: every lookup used to rebuild it
+_ADDRESSES = SeatSetup().addresses(0, 0)  # built once: every lookup used to rebuild it
 
 
 def _address(name: str) -> Address:

@@ -14,17 +14,13 @@ from jaxtyping import ArrayLike, Float
 
 from ..analyses import find_peaks
 from ..engine import G
-from ..models.seat import (
-    Equilibrium,
-    EquilibriumReport,
-    SeatOccupant,
-    initial_posture,
-    linear_response,
-    seat_equilibrium,
-)
-from ..setups import SeatSetup, foam_from_spec, get_setup, load_config, seat_model
-from ._seat_objective import ObjectiveSettings
-from ._seat_parameters import OUTPUT_INDEX, apply_parameters
+from ..setups import foam_from_spec, get_setup, load_config
+from ._calibrate_objective import ObjectiveSettings
+from ._calibrate_parameters import OUTPUT_INDEX, apply_parameters
+from ._model import Equilibrium, SeatOccupant, initial_posture
+from ._setup import SeatSetup
+from ._setup_config import seat_model
+from ._statics import EquilibriumReport, linear_response, seat_equilibrium
 
 DEFAULT_SEAT_CONFIG: dict = {"model": "seat_occupant", "analysis": {"kind": "equilibrium"}}
 

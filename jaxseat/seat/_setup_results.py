@@ -21,7 +21,7 @@ import numpy as np
 import xarray as xr
 
 from ..io import variable
-from ..models.seat import SeatOccupant
+from ._model import SeatOccupant
 
 # Letters of the paper's figures (and of SeatOccupant.point_names) -> the names results use.
 POINT_NAMES = {

@@ -13,7 +13,7 @@ import equinox as eqx
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
-from ...foam import energy_density, total_stress
+from ..foam import energy_density, total_stress
 from ._geometry import Kinematics, _e
 
 

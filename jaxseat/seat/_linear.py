@@ -11,8 +11,8 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
-from ...engine import lu_factor, lu_solve, solve_small
-from ...foam import prony_rate
+from ..engine import lu_factor, lu_solve, solve_small
+from ..foam import prony_rate
 
 
 def reduced_eigen(m_r, k_r):

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from ._common import _pyplot, _save
+from ..plots import pyplot, save_png
 
 VARIANT_STYLE = {
     "none": dict(color="black", marker="o"),
@@ -42,7 +42,7 @@ def _masked(d: xr.Dataset, var: str) -> np.ndarray:
 
 
 def _modes(ds: xr.Dataset, path: Path) -> Path:
-    plt = _pyplot()
+    plt = pyplot()
     variants = list(ds["variant"].values)
     fig, axes = plt.subplots(1, len(variants), figsize=(3.6 * len(variants), 3.8), sharey=True, squeeze=False)
     lane = _lane(ds)
@@ -77,11 +77,11 @@ def _modes(ds: xr.Dataset, path: Path) -> Path:
         fontsize=10,
     )
     fig.tight_layout(rect=(0, 0.16, 1, 0.95))
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def _peaks(ds: xr.Dataset, path: Path) -> Path:
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True)
     lane = _lane(ds)
     b = ds["back_angle"].values
@@ -106,11 +106,11 @@ def _peaks(ds: xr.Dataset, path: Path) -> Path:
         fontsize=9,
     )
     fig.tight_layout(rect=(0, 0, 1, 0.95))
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def _equilibrium(ds: xr.Dataset, path: Path) -> Path:
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(13, 4.2))
     b = ds["back_angle"].values
     d0 = ds.sel(variant=ds["variant"].values[0])
@@ -135,11 +135,11 @@ def _equilibrium(ds: xr.Dataset, path: Path) -> Path:
         f"Equilibrium by occupant, variant {d0['variant'].values}, 4° pan (gaps: flagged points)", fontsize=10
     )
     fig.tight_layout(rect=(0, 0, 1, 0.94))
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def _curves(ds: xr.Dataset, path: Path) -> Path:
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(13, 4.2))
     lane = _lane(ds)
     b0 = ds["back_angle"].values[0]
@@ -167,12 +167,12 @@ def _curves(ds: xr.Dataset, path: Path) -> Path:
     axes[0].legend(fontsize=8, title="variant", title_fontsize=8)
     fig.suptitle(f"Mannequin, 4° pan, {b0:g}° back: linear response to vertical base motion", fontsize=10)
     fig.tight_layout(rect=(0, 0, 1, 0.94))
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def _lanes_panel(ds: xr.Dataset, path: Path) -> Path:
     """STH peak and first natural frequency for every lane at the first back angle, per variant."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.4))
     b0 = ds["back_angle"].values[0]
     labels = [
@@ -199,7 +199,7 @@ def _lanes_panel(ds: xr.Dataset, path: Path) -> Path:
         f"Occupant size, pan angle and back support at {b0:g}° back (missing: flagged points)", fontsize=10
     )
     fig.tight_layout(rect=(0, 0, 1, 0.94))
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def plot_posture_study(ds: xr.Dataset, outdir: str | Path) -> list[Path]:
