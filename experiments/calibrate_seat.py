@@ -1,8 +1,8 @@
 """Experiment (b): calibrate the unpublished seat geometry to the paper's Fig. 10 H-point peaks.
 
 Targets (paper, 0.02 g, c = 40 N s/m): vertical peaks 6.25 and 10.75 Hz, fore-aft peaks 6.75 and
-10.75 Hz. The run and its report live in :func:`jaxseat.reproduce.calibrate_seat_report` (also called
-by ``jaxseat reproduce --with-fits``). This script starts from ``configs/examples/seat_frf.toml``,
+10.75 Hz. The run and its report live in ``paper/calibration_report.py`` (``calibrate_seat_report``,
+also called by ``jaxseat reproduce --with-fits``). This script starts from ``configs/examples/seat_frf.toml``,
 writes the calibrated seat to ``configs/examples/seat_frf_calibrated.toml`` and the report to
 ``<out_dir>/seat_calibration.{md,json,png}``.
 
@@ -17,7 +17,7 @@ import sys  # noqa: E402
 import tomllib  # noqa: E402
 from pathlib import Path  # noqa: E402
 
-from jaxseat.reproduce import calibrate_seat_report  # noqa: E402
+from paper.calibration_report import calibrate_seat_report  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 BASE_TOML = ROOT / "configs" / "examples" / "seat_frf.toml"

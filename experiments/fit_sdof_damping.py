@@ -15,7 +15,7 @@ import json  # noqa: E402
 import sys  # noqa: E402
 from pathlib import Path  # noqa: E402
 
-from jaxseat.reproduce import sdof_experiment  # noqa: E402
+from paper.fits import sdof_experiment  # noqa: E402
 
 
 def main(out_dir: str = "results/fits", progress: bool = True) -> dict:

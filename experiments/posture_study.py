@@ -1,7 +1,7 @@
 """Posture and occupant study (issue 14, item 5): equilibrium, natural frequencies and the linear
 H-point / seat-to-head responses of the seat-occupant model against the seat-back angle, the
 seat-pan angle, the occupant's size and the back support, with the head and the pivoting seat back
-off and on. The study lives in :func:`jaxseat.reproduce.posture_study` (also run by
+off and on. The study lives in ``paper/posture.py`` (``posture_study``, also run by
 ``jaxseat reproduce --with-fits``); see docs/posture_study.md.
 
 Usage: python experiments/posture_study.py [--out results/fits/posture]
@@ -14,7 +14,7 @@ jax.config.update("jax_enable_x64", True)  # before any JAX computation
 import argparse  # noqa: E402
 import json  # noqa: E402
 
-from jaxseat.reproduce import posture_study  # noqa: E402
+from paper.posture import posture_study  # noqa: E402
 
 
 def main(argv=None) -> dict:

@@ -3,6 +3,8 @@ and linear response, closed-form limits of the responses, the peak finder, flagg
 the files the study writes."""
 
 import json
+import sys
+from pathlib import Path
 
 import equinox as eqx
 import jax
@@ -12,7 +14,11 @@ import pytest
 
 from jaxseat.analyses import transmissibility
 from jaxseat.models.seat import linear_modes, seat_equilibrium
-from jaxseat.reproduce._posture import (
+
+EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
+sys.path.insert(0, str(EXPERIMENTS))  # the paper's experiments: experiments/paper
+
+from paper.posture import (  # noqa: E402
     PostureGrid,
     mannequin_table,
     peak,
@@ -135,7 +141,7 @@ def test_peak_finder_on_a_closed_form_resonance():
 
 @slow_study
 def test_study_writes_table_json_and_figures(tmp_path, tiny, monkeypatch):
-    from jaxseat.reproduce import _posture
+    from paper import posture as _posture
 
     monkeypatch.setattr(_posture, "run_study", lambda grid, progress: tiny)
     summary = posture_study(tmp_path, progress=False, grid=TINY)

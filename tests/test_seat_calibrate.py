@@ -6,6 +6,7 @@ seat is settled once per module.
 """
 
 import re
+import sys
 import tomllib
 from pathlib import Path
 
@@ -18,7 +19,12 @@ import pytest
 import jaxseat
 from jaxseat import identification as sc
 from jaxseat.models.seat._statics import linear_response, seat_equilibrium, storage_natural_frequencies
-from jaxseat.reproduce import PAPER_TARGETS, calibrated_config_toml
+
+EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
+sys.path.insert(0, str(EXPERIMENTS))  # the paper's experiments: experiments/paper
+
+from paper.calibration_config import calibrated_config_toml  # noqa: E402
+from paper.calibration_setup import PAPER_TARGETS  # noqa: E402
 
 CALIBRATED = Path(__file__).resolve().parents[1] / "configs" / "examples" / "seat_frf_calibrated.toml"
 NAMES = ("seat.foam_thickness_bottom", "seat.profile_depth_back")
@@ -153,7 +159,7 @@ def test_calibration_report_end_to_end(tmp_path):
     """The experiment's pipeline with a very short fit: calibrated TOML (loadable, header
     residuals as in the JSON), the report from its templates (every placeholder filled), the
     JSON summary and the figure."""
-    from jaxseat.reproduce import calibrate_seat_report
+    from paper.calibration_report import calibrate_seat_report
 
     summary = calibrate_seat_report(
         tmp_path,

@@ -1,6 +1,9 @@
 """Seat design by gradient: forward-mode design Jacobians against central differences, the penalty's
 gradient, the road input PSD against a synthesized road record, the seed interval against scipy."""
 
+import sys
+from pathlib import Path
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -12,7 +15,11 @@ from jaxseat.analyses import linear_seat_value
 from jaxseat.comfort import input_spectrum, road_floor_acceleration
 from jaxseat.foam import FoamParams, table1
 from jaxseat.models import FoamBlock
-from jaxseat.reproduce._seat_design import (
+
+EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
+sys.path.insert(0, str(EXPERIMENTS))  # the paper's experiments: experiments/paper
+
+from paper.seat_design import (  # noqa: E402
     H_TOLERANCE,
     PENALTY_MARGIN,
     STABILITY_MARGIN,
@@ -103,7 +110,7 @@ def test_seed_interval_is_the_student_t_interval():
 @pytest.mark.slow  # ~1-3 min: compiles the seat's linearization under forward mode; the default
 # test_design_jacobian_of_a_foam_block_matches_central_differences covers the same machinery
 def test_seat_design_jacobian_matches_central_differences():
-    from jaxseat.reproduce._seat_design import default_seat, gradient_check, theta_default
+    from paper.seat_design import default_seat, gradient_check, theta_default
 
     base, q0 = default_seat()
     f = np.arange(1, 301) * 0.1

@@ -2,9 +2,9 @@
 
 ``reproduce`` writes the foam-law and foam-block figures (``_foam_block``), the seat
 figures (``_seat``), the ride figures (``_ride``), the person on the calibrated seat
-(``_human_seat``) and, with ``with_fits``, the
-identification experiments (``_fits``) into one directory, with the key numbers of all of
-them in ``summary.json``.
+(``_human_seat``) and, with ``with_fits``, the identification experiments (the scripts'
+``experiments/paper/fits.py``, through ``_fits``) into one directory, with the key numbers of all
+of them in ``summary.json``.
 
 With ``jobs > 1`` the independent parts run in that many worker processes (spawned, each with
 this process's JAX settings): the foam block, the seat figures, the seat's transient spot check

@@ -28,6 +28,7 @@ import xarray as xr
 from .. import plots
 from ..analyses import normalized_apparent_mass, resonance_vs_level, run, transmissibility
 from ..comfort import (
+    INPUT_CLASSES,
     WEIGHTINGS,
     input_spectrum,
     running_rms,
@@ -37,17 +38,67 @@ from ..comfort import (
     weighted,
 )
 from ..comfort import weighting as weighting_response
-from ..identification import base_model_from_config
+from ..foam import TABLE1_A, TABLE1_K
+from ..identification import base_model_from_config, settle_equilibrium
 from ..io import to_netcdf
-from ..models.seat import Equilibrium
+from ..models.seat import Equilibrium, SeatOccupant
 from ._common import logger, rounded
-from ._seat_design import HIP_Z, design_model, ride_config, theta_default
 
 RIDE_INPUT = "EM6"
 RIDE_FS, RIDE_DURATION = 200.0, 20.0
 THICKNESS_MM = tuple(np.arange(30.0, 100.1, 2.5))
 NEWTON_ITERATIONS = 10  # per substep of the thickness continuation
 SUBSTEPS = 4  # Newton continuation steps per 2.5 mm grid step
+HIP_Z = 1  # output index of the H-point's vertical motion (seat frame)
+# The default seat as a design θ: cushion foam thickness (m), stress-law scale (1), element damping (N s/m)
+DEFAULT_DESIGN = (0.05, 1.0, 40.0)
+RIDE_LEAD_IN_S = 3.0  # s of the periodic record run before saving (decay of the start)
+# Integrator settings of the nonlinear rides: the seat's foam dampers switch on and off with
+# contact, so a 23 s ride at full EM6 level can take 10^5-10^6 steps (the default limit is 2e5).
+RIDE_SETTINGS = {"rtol": 1e-6, "atol": 1e-8, "max_steps": 3_000_000}
+RIDE_CHUNK = 1  # seeds per compiled call: no lane waits for the slowest seed, each seed resumable
+
+
+def design_model(base: SeatOccupant, theta, q_guess) -> SeatOccupant:
+    """``base`` with the design θ = (cushion foam thickness m, stress-law scale 1, element damping
+    N s/m) and the Newton start ``q_guess``."""
+    foam = base.foam
+    return eqx.tree_at(
+        lambda m: (m.seat.foam_thickness_bottom, m.seat.damping, m.foam.k, m.foam.a, m.q_guess),
+        base,
+        (theta[0], theta[2], foam.k * theta[1], foam.a * theta[1], jnp.asarray(q_guess)),
+    )
+
+
+def default_seat() -> tuple[SeatOccupant, np.ndarray]:
+    """The default seat-occupant model with ``q_guess`` at its settled equilibrium, and that q*."""
+    base, _ = base_model_from_config()
+    q = np.asarray(settle_equilibrium(base).q)
+    return eqx.tree_at(lambda m: m.q_guess, base, jnp.asarray(q)), q
+
+
+def ride_config(theta, name: str, seeds, duration: float, fs: float, base_foam=None, scale=1.0) -> dict:
+    """The ``analysis.kind = "ride"`` config of design θ under input ``name`` (an EM class or
+    ``road_<class>_<km/h>``; one run, seeds a grid; ``scale``: the level, a list makes it a grid
+    dimension)."""
+    k = np.asarray(TABLE1_K if base_foam is None else base_foam.k)
+    a = np.asarray(TABLE1_A if base_foam is None else base_foam.a)
+    if name in INPUT_CLASSES:
+        exc = {"kind": "spectrum", "spectrum": name}
+    else:
+        _, road_class, speed = name.split("_")
+        exc = {"kind": "road", "road_class": road_class, "speed_kmh": float(speed)}
+    exc |= {"duration": duration, "sample_rate": fs, "seed": list(seeds), "lead_in": RIDE_LEAD_IN_S}
+    exc["scale"] = list(scale) if isinstance(scale, (list, tuple)) else float(scale)
+    return {
+        "model": "seat_occupant",
+        "seat": {"damping": float(theta[2]), "foam_thickness": {"bottom": float(theta[0])}},
+        "foam": {"k": (k * theta[1]).tolist(), "a": (a * theta[1]).tolist()},
+        "excitation": exc,
+        "analysis": {"kind": "ride"},
+        "steady_state": dict(RIDE_SETTINGS),
+        "run": {"progress": False, "chunk_size": RIDE_CHUNK},
+    }
 
 
 def weighting_dataset(f_hz=None) -> xr.Dataset:
@@ -64,11 +115,9 @@ def weighting_dataset(f_hz=None) -> xr.Dataset:
 def seat_at_equilibrium(q_seat: dict | None = None):
     """The default seat with ``q_guess`` at its equilibrium (``q_seat``: the ``reproduce`` summary's
     ``seat.equilibrium.q``; None settles it, ~10-25 s)."""
-    base, _ = base_model_from_config()
     if q_seat is None:
-        from ._seat_design import default_seat
-
         return default_seat()
+    base, _ = base_model_from_config()
     q = np.array(
         [q_seat["xi_m"], q_seat["zeta_m"]]
         + [np.deg2rad(q_seat[f"theta{i}_deg"]) for i in (1, 2, 3)]
@@ -190,7 +239,7 @@ def thickness_dataset(resp: xr.Dataset, time_points=(), seeds=4) -> xr.Dataset:
     if time_points:
         vals = []
         for tp in time_points:
-            theta = theta_default()
+            theta = np.array(DEFAULT_DESIGN)
             theta[0] = tp * 1e-3
             r = run(ride_config(theta, RIDE_INPUT, range(seeds), RIDE_DURATION, RIDE_FS), progress=False)
             vals.append(r["SEAT"].values.ravel())

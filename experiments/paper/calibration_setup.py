@@ -23,9 +23,9 @@ from typing import Any
 
 import numpy as np
 
-from ..analyses import find_peaks
-from ..identification import DEFAULT_NAMES, ObjectiveSettings, PeakTarget
-from ..setups import load_config
+from jaxseat.analyses import find_peaks
+from jaxseat.identification import DEFAULT_NAMES, ObjectiveSettings, PeakTarget
+from jaxseat.setups import load_config
 
 PAPER_TARGETS = (
     PeakTarget("hip_z", 6.25, (1, 2), 1, "vertical, lower"),

@@ -12,8 +12,8 @@ from typing import Any
 import numpy as np
 import tomli_w
 
-from ..identification import CalibrationResult
-from ..setups import load_config
+from jaxseat.identification import CalibrationResult
+from jaxseat.setups import load_config
 
 SCRIPT = "experiments/calibrate_seat.py"
 

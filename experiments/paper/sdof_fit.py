@@ -23,10 +23,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..analyses import peak_frequency
-from ..foam import TABLE1_A
-from ..identification import OptimizerSettings, build_problem, minimize
-from ..setups import load_config
+from jaxseat.analyses import peak_frequency
+from jaxseat.foam import TABLE1_A
+from jaxseat.identification import OptimizerSettings, build_problem, minimize
+from jaxseat.setups import load_config
 
 PAPER_PEAKS_HZ = {0.01: 3.5, 0.2: 2.8}  # Fig. 8(a), 8(c): 2.5 kg block
 MASS = 2.5  # kg

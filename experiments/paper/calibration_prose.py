@@ -9,15 +9,15 @@ from __future__ import annotations
 
 import functools
 import tomllib
-from importlib import resources
+from pathlib import Path
 from string import Template
 
-from ._calibration_setup import REFINE
+from .calibration_setup import REFINE
 
 
 @functools.cache
 def _templates() -> tuple[Template, dict[str, Template]]:
-    root = resources.files("jaxseat.reproduce") / "templates"
+    root = Path(__file__).resolve().parent / "templates"
     report = Template((root / "calibration.md").read_text(encoding="utf-8"))
     paragraphs = tomllib.loads((root / "calibration_discussion.toml").read_text(encoding="utf-8"))
     return report, {k: Template(v) for k, v in paragraphs.items()}

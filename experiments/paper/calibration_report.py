@@ -1,7 +1,7 @@
 """Experiment (b), run and report: calibrate the unpublished seat geometry to the Fig. 10 peaks.
 
 The fit (``jaxseat.identification.calibrate_seat``) runs on the closed-form linear FRF in two
-stages (``_calibration_setup``):
+stages (``calibration_setup``):
 
 1. foam thickness, profile depths and centre-of-mass fractions (7 values) on the four peak
    frequencies, from the defaults and three Latin-hypercube starts;
@@ -11,7 +11,7 @@ stages (``_calibration_setup``):
 ``calibrate_seat_report`` writes the calibrated config, checks the result with the nonlinear
 engine (``jaxseat.run`` at 0.02 g, up sweep 2-16 Hz in 0.25 Hz steps, for the calibrated and the
 default seat) and writes ``<out_dir>/seat_calibration.{md,json,png}`` (prose from the templates
-of ``_calibration_prose``). Called by ``experiments/calibrate_seat.py`` and by
+of ``calibration_prose``). Called by ``experiments/calibrate_seat.py`` and by
 ``jaxseat reproduce --with-fits``.
 """
 
@@ -25,13 +25,20 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analyses import run
-from ..identification import PARAMETERS, CalibrationResult, base_model_from_config, calibrate_seat, linear_frf
-from ..plots import plot_calibration
-from ..setups import load_config
-from ._calibration_config import calibrated_config_toml
-from ._calibration_prose import discussion, report_text
-from ._calibration_setup import (
+from jaxseat.analyses import run
+from jaxseat.identification import (
+    PARAMETERS,
+    CalibrationResult,
+    base_model_from_config,
+    calibrate_seat,
+    linear_frf,
+)
+from jaxseat.plots import plot_calibration
+from jaxseat.setups import load_config
+
+from .calibration_config import calibrated_config_toml
+from .calibration_prose import discussion, report_text
+from .calibration_setup import (
     FIT_OPTIONS,
     LEVEL_G,
     LINEAR_GRID,

@@ -37,33 +37,32 @@ import xarray as xr
 from jaxtyping import Array, Float
 from scipy import stats
 
-from ..analyses import linear_seat_value, linearization, run, transmissibility
-from ..comfort import (
+from jaxseat.analyses import linear_seat_value, linearization, run, transmissibility
+from jaxseat.comfort import (
     DEFAULT_BAND,
     INPUT_CLASSES,
     QuarterCar,
     input_spectrum,
     road_time_psd,
 )
-from ..foam import TABLE1_A, TABLE1_K
-from ..identification import (
+from jaxseat.identification import (
     Bounded,
     OptimizerSettings,
-    base_model_from_config,
     drive,
     physical,
-    settle_equilibrium,
     unconstrained,
 )
-from ..io import to_netcdf
-from ..models.seat import Equilibrium, SeatOccupant
-from ..plots import plot_seat_design
-from ._common import logger
+from jaxseat.io import to_netcdf
+from jaxseat.models.seat import Equilibrium, SeatOccupant
+from jaxseat.plots import plot_seat_design
+from jaxseat.reproduce import DEFAULT_DESIGN, HIP_Z, default_seat, design_model, ride_config
+
+from .common import logger
 
 DESIGN_PARAMETERS = (
-    Bounded("seat.foam_thickness_bottom", 0.05, 0.02, 0.12, "log_sigmoid"),
-    Bounded("foam.stiffness_scale", 1.0, 0.3, 3.0, "log_sigmoid"),
-    Bounded("seat.damping", 40.0, 5.0, 400.0, "log_sigmoid"),
+    Bounded("seat.foam_thickness_bottom", DEFAULT_DESIGN[0], 0.02, 0.12, "log_sigmoid"),
+    Bounded("foam.stiffness_scale", DEFAULT_DESIGN[1], 0.3, 3.0, "log_sigmoid"),
+    Bounded("seat.damping", DEFAULT_DESIGN[2], 5.0, 400.0, "log_sigmoid"),
 )
 DESIGN_UNITS = ("m", "1", "N s/m")
 H_TOLERANCE = 0.010  # m, H-point height window about the default
@@ -71,14 +70,8 @@ PENALTY_MARGIN = 0.0095  # m, the penalty starts here so the optimum stays insid
 STRAIN_LIMIT = 0.65  # largest static foam strain (the stress law is valid to 0.70)
 STABILITY_MARGIN = 0.02  # 1/s, the largest real eigenvalue must stay below -0.02 1/s (50 s decay)
 PENALTY_WEIGHT = 100.0
-HIP_Z = 1  # output index of the H-point's vertical motion (seat frame)
 INPUTS = ("EM6", "road_C_60")
 DESIGN_FREQ_HZ = np.arange(1, 1201) * 0.05  # 0.05-60 Hz
-RIDE_LEAD_IN_S = 3.0  # s of the periodic record run before saving (decay of the start)
-# Integrator settings of the verification rides: the seat's foam dampers switch on and off with
-# contact, so a 23 s ride at full EM6 level can take 10^5-10^6 steps (the default limit is 2e5).
-RIDE_SETTINGS = {"rtol": 1e-6, "atol": 1e-8, "max_steps": 3_000_000}
-RIDE_CHUNK = 1  # seeds per compiled call: no lane waits for the slowest seed, each seed resumable
 # Levels of the verification rides (x the input PSD's r.m.s.). At the full EM6 level the default
 # seat's foam passes the stress law's valid range (strain 0.70) within 20 s in every seed, and such
 # a ride stops there, flagged; half the level stays in range. The shortcut does not depend on it.
@@ -99,18 +92,6 @@ def input_psd(name: str, f_hz) -> Float[Array, " F"]:
     n = f / (speed / 3.6)
     g = jnp.where((n >= DEFAULT_BAND[0]) & (n <= DEFAULT_BAND[1]), g, 0.0)
     return g * jnp.abs((2j * jnp.pi * f) ** 2 * QuarterCar().transmissibility(f)) ** 2
-
-
-# --- the differentiable design map ----------------------------------------------------------------
-def design_model(base: SeatOccupant, theta: Float[Array, " 3"], q_guess) -> SeatOccupant:
-    """``base`` with the design θ = (cushion foam thickness m, stress-law scale 1, element damping
-    N s/m) and the Newton start ``q_guess``."""
-    foam = base.foam
-    return eqx.tree_at(
-        lambda m: (m.seat.foam_thickness_bottom, m.seat.damping, m.foam.k, m.foam.a, m.q_guess),
-        base,
-        (theta[0], theta[2], foam.k * theta[1], foam.a * theta[1], jnp.asarray(q_guess)),
-    )
 
 
 def implicit_equilibrium(model: SeatOccupant) -> Equilibrium:
@@ -174,14 +155,6 @@ def penalized(y, jac, zeta0: float):
         + PENALTY_WEIGHT * 2 * unstable / STABILITY_MARGIN * jac[4]
     )
     return value, dvalue
-
-
-# --- the base seat and the optimizer ---------------------------------------------------------------
-def default_seat() -> tuple[SeatOccupant, np.ndarray]:
-    """The default seat-occupant model with ``q_guess`` at its settled equilibrium, and that q*."""
-    base, _ = base_model_from_config()
-    q = np.asarray(settle_equilibrium(base).q)
-    return eqx.tree_at(lambda m: m.q_guess, base, jnp.asarray(q)), q
 
 
 def theta_default() -> np.ndarray:
@@ -271,29 +244,6 @@ def gradient_check(base, theta, q_guess, psd, f_hz=DESIGN_FREQ_HZ, rel_step: flo
 
 
 # --- verification by the nonlinear ride analysis --------------------------------------------------
-def ride_config(theta, name: str, seeds, duration: float, fs: float, base_foam=None, scale=1.0) -> dict:
-    """The ``analysis.kind = "ride"`` config of design θ under input ``name`` (one run, seeds a grid;
-    ``scale``: the level, a list makes it a grid dimension)."""
-    k = np.asarray(TABLE1_K if base_foam is None else base_foam.k)
-    a = np.asarray(TABLE1_A if base_foam is None else base_foam.a)
-    if name in INPUT_CLASSES:
-        exc = {"kind": "spectrum", "spectrum": name}
-    else:
-        _, road_class, speed = name.split("_")
-        exc = {"kind": "road", "road_class": road_class, "speed_kmh": float(speed)}
-    exc |= {"duration": duration, "sample_rate": fs, "seed": list(seeds), "lead_in": RIDE_LEAD_IN_S}
-    exc["scale"] = list(scale) if isinstance(scale, (list, tuple)) else float(scale)
-    return {
-        "model": "seat_occupant",
-        "seat": {"damping": float(theta[2]), "foam_thickness": {"bottom": float(theta[0])}},
-        "foam": {"k": (k * theta[1]).tolist(), "a": (a * theta[1]).tolist()},
-        "excitation": exc,
-        "analysis": {"kind": "ride"},
-        "steady_state": dict(RIDE_SETTINGS),
-        "run": {"progress": False, "chunk_size": RIDE_CHUNK},
-    }
-
-
 def t_interval(x, level: float = 0.95) -> dict:
     """Mean and the Student-t confidence interval of the mean over seeds."""
     x = np.asarray(x, float).ravel()

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from ._common import rounded
+from .common import rounded
 
 N_MODES = 4  # the lowest modes compared and tabulated
 

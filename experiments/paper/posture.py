@@ -30,8 +30,8 @@ import jax.numpy as jnp
 import numpy as np
 import xarray as xr
 
-from ..io import to_netcdf
-from ..models.seat import (
+from jaxseat.io import to_netcdf
+from jaxseat.models.seat import (
     Occupant,
     Seat,
     SeatOccupant,
@@ -41,9 +41,10 @@ from ..models.seat import (
     linear_response,
     settle,
 )
-from ..plots import plot_posture_study
-from ._common import logger, rounded
-from ._posture_claims import claims, mannequin_table
+from jaxseat.plots import plot_posture_study
+
+from .common import logger, rounded
+from .posture_claims import claims, mannequin_table
 
 DEG = np.pi / 180.0
 VARIANTS = {"none": (False, False), "head": (True, False), "back": (False, True), "head+back": (True, True)}
