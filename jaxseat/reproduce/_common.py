@@ -1,15 +1,30 @@
-"""Helpers shared by the paper's experiments: rounding of reported numbers, writing the data and
-the resolved config behind a figure, and progress lines."""
+"""Helpers shared by the paper's figures: their run configs (``configs/*.toml``, each one a
+``jaxseat run`` config), rounding of reported numbers, writing the data and the resolved config
+behind a figure, and progress lines."""
 
 from __future__ import annotations
 
 import time
+import tomllib
 from collections.abc import Callable
 from pathlib import Path
 
 import xarray as xr
 
 from ..io import to_netcdf
+
+CONFIGS = Path(__file__).resolve().parent / "configs"
+
+
+def config_path(name: str) -> Path:
+    """The shipped run config ``configs/<name>.toml`` of a figure."""
+    return CONFIGS / f"{name}.toml"
+
+
+def config(name: str) -> dict:
+    """The shipped run config ``configs/<name>.toml`` as a dict."""
+    with open(config_path(name), "rb") as fh:
+        return tomllib.load(fh)
 
 
 def rounded(x) -> float:

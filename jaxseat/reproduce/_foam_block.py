@@ -1,27 +1,14 @@
 """The foam law and foam-block part of the seed paper's figures (Figs. 1, 6, 7, 8(a–c), 9(a–d)).
 
-``reproduce_foam_block`` (called by ``jaxseat.reproduce.reproduce``, i.e.
-``jaxseat reproduce --out DIR``) writes, per figure, a PNG, the NetCDF data behind it and the
-resolved TOML config of the run that produced it. Figs. 8 and 9 come in both foam modes (see the
-docs: model/foam):
-
-- ``elastic``: the Table 1 polynomial plus a linear damper (``viscoelastic = false``). This is the
-  model whose curves match the paper's.
-- ``viscoelastic``: the full foam law with the two Prony terms.
-
-Figs. 6 and 7 show both modes in one figure each: the static compression does not depend on the
-mode, and Fig. 7 draws the elastic-only and the dynamic (Prony) natural frequency side by side.
-Fig. 1 is the foam law itself (Table 1) in the paper's cyclic test.
-
-The damper c of the foam-block runs is not published. We use c = 15 N s/m: in a scan of
-c = 2.5 … 20 N s/m (2.5 kg, 0.05 Hz grid) it is the value, within the 10–20 N s/m of the model
-description (see the docs: model/foam block), at which the elastic model puts the 0.2 g resonance
-at the paper's 2.8 Hz while keeping the 0.01 g peak at 3.5 Hz (c = 13.5 does too; c = 10 gives
-3.05–3.25 Hz with a jump). The elastic runs also carry c = 10 N s/m (the project's default) as a
-second grid value, reported beside it.
-
-All runs go through ``jaxseat.run``, so every NetCDF file has its config in ``attrs["config"]``.
-This module does not change JAX's global configuration; the CLI enables float64 before calling it.
+``reproduce_foam_block`` writes, per figure, a PNG, the NetCDF data behind it and the resolved
+TOML config of the run that produced it. Each run is a shipped config (``configs/fig01_cyclic``,
+``foam_natural_frequency``, ``foam_frf_elastic``, ``foam_frf_viscoelastic``,
+``foam_continuation``; their comments give the choices, such as the damper c) through
+``jaxseat.run``. Figs. 8 and 9 come in both foam modes (see the docs: model/foam): ``elastic``
+(the Table 1 polynomial plus a linear damper, the model whose curves match the paper's, also at
+the project's default c) and ``viscoelastic`` (the two Prony terms on). Figs. 6 and 7 show both
+modes in one figure each. This module does not change JAX's global configuration; the CLI enables
+float64 before calling it.
 """
 
 from __future__ import annotations
@@ -37,72 +24,13 @@ import xarray as xr
 from .. import plots
 from ..analyses import find_peaks, global_peak, run
 from ..io import to_netcdf
-from ._common import logger, rounded, write_config, write_dataset
+from ._common import config, config_path, logger, rounded, write_config, write_dataset
 
-MASSES = (1.0, 1.5, 1.83, 2.5)  # kg, the paper's four riding masses (Fig. 6)
-LEVELS = (0.01, 0.1, 0.2)  # g, peak base acceleration (Fig. 8)
-DAMPING = 15.0  # N s/m, see the module docstring
-DAMPING_ALT = 10.0  # N s/m, the project default, run beside DAMPING in the elastic mode
-FREQ_HZ = {"start": 0.2, "stop": 8.0, "step": 0.1}  # the paper plots 0–8 Hz; f must be > 0
+_FRF = config("foam_frf_elastic")  # both modes run the same masses, levels and grid
+MASSES = tuple(_FRF["foam_block"]["mass"])  # kg, the paper's four riding masses (Fig. 6)
+LEVELS = tuple(_FRF["excitation"]["accel_g"])  # g, peak base acceleration (Fig. 8)
+DAMPING_ALT, DAMPING = _FRF["foam_block"]["damping"]  # N s/m: the project default, the figures' c
 MODES = {"elastic": False, "viscoelastic": True}
-
-# Steady-state plan per foam mode (see the docs: periodic orbits), checked on the Fig. 8/9 grid at
-# c = 15 N s/m.
-# The first frequency of a continuation sweep integrates the full transient; every later one starts
-# from the previous steady state and integrates the continuation transient, then windows until two
-# agree.
-# - elastic: mechanical transients decay at c/2m >= 3 1/s; 10 s first, the engine's default
-#   continuation transient (4 periods) after.
-# - viscoelastic: the Prony terms add a creep mode of 8–28 s (28 s at 1.83 kg, where the foam is
-#   softest) that moves the mean offset whenever the amplitude changes: 60 s first, 20 s per
-#   continuation step, up to 32 windows.
-# Against reference runs with 150 s (viscoelastic) / 40 s (elastic) of transient at every
-# frequency and rtol = 1e-8, the harmonic amplitudes agree to < 7e-4 (viscoelastic, worst near
-# the 1.5 kg fold at 6.7–6.9 Hz) / < 4e-5 (elastic) of the curve's peak; every point converges.
-# rtol = 1e-6 changes the amplitudes by < 2e-5 of the peak against the default 1e-8.
-# Two runs (one per mode, each with its own plan) beat one run with viscoelastic = [false, true]:
-# a vmapped batch costs in proportion to its size, so the elastic half would pay for the
-# viscoelastic transient (measured 71 s for the joint run vs 20 s + 39 s at equal plans).
-STEADY = {
-    "elastic": {"transient_seconds": 10.0, "max_windows": 32, "rtol": 1e-6},
-    "viscoelastic": {
-        "transient_seconds": 60.0,
-        "continuation_seconds": 20.0,
-        "max_windows": 32,
-        "rtol": 1e-6,
-    },
-}
-
-
-# --- configs -----------------------------------------------------------------------------------
-def frequency_response_config(mode: str) -> dict:
-    """The one frequency-response run behind Figs. 8 and 9 for a foam mode."""
-    damping = [DAMPING_ALT, DAMPING] if mode == "elastic" else DAMPING
-    return {
-        "model": "foam_block",
-        "foam_block": {"mass": list(MASSES), "damping": damping, "viscoelastic": MODES[mode]},
-        "excitation": {"accel_g": list(LEVELS)},
-        "sweep": {"freq_hz": dict(FREQ_HZ), "direction": "both", "harmonics": 3},
-        "steady_state": dict(STEADY[mode]),
-        "analysis": {"kind": "frequency_response"},
-        "run": {"progress": False},
-    }
-
-
-def natural_frequency_config() -> dict:
-    """Statics and linearized natural frequencies over a dense mass list (Figs. 6 and 7)."""
-    # 0.02 kg steps where the compression changes fast (below 3 kg), 0.1 kg up to 14 kg (the foam
-    # carries at most ~14.3 kg at strain_max = 0.7).
-    fine = np.arange(0.2, 3.0 - 1e-9, 0.02)
-    coarse = np.arange(3.0, 14.0 + 1e-9, 0.1)
-    dense = np.round(np.concatenate([fine, coarse]), 6).tolist()
-    masses = sorted(set(dense) | set(MASSES))  # grid coordinates must be unique
-    return {
-        "model": "foam_block",
-        "foam_block": {"mass": masses, "damping": DAMPING, "viscoelastic": [False, True]},
-        "analysis": {"kind": "natural_frequency"},
-        "run": {"progress": False},
-    }
 
 
 # --- measurements ------------------------------------------------------------------------------
@@ -204,13 +132,9 @@ def _panel_title(letter: str, text: str) -> str:
 def _fig1(outdir: Path, summary: dict, log: Log) -> None:
     """Fig. 1: the Table 1 foam law in the paper's cyclic test (3 cycles, 0.0043 1/s, to 66.7 %)."""
     t0 = time.perf_counter()
-    rate, peak, cycles = 0.0043, 0.667, 3
-    cyc_cfg = {
-        "model": "foam",
-        "analysis": {"kind": "cyclic_test"},
-        "cyclic_test": {"strain_rate": rate, "strain_peak": peak, "cycles": cycles},
-    }
-    ds1 = run(cyc_cfg, progress=False)
+    cyc = config("fig01_cyclic")["cyclic_test"]
+    rate, peak, cycles = cyc["strain_rate"], cyc["strain_peak"], cyc["cycles"]
+    ds1 = run(config_path("fig01_cyclic"), progress=False)
     ds1.attrs["figure"] = "Fig. 1: cyclic compression test of the Table 1 foam law"
     to_netcdf(ds1, outdir / "fig01.nc")
     write_config(ds1, outdir / "fig01.toml", "cyclic compression test behind fig01")
@@ -238,7 +162,7 @@ def _figs6_7(outdir: Path, summary: dict, log: Log) -> xr.DataArray:
     """Figs. 6 and 7: statics and linearized natural frequencies, both modes in one run; returns
     the natural frequencies (Hz, dims mass × viscoelastic × form)."""
     t0 = time.perf_counter()
-    nat = run(natural_frequency_config(), progress=False)
+    nat = run(config_path("foam_natural_frequency"), progress=False)
     comp = nat["compression"].sel(viscoelastic=False)
     write_dataset(
         nat[["compression", "equilibrium_height", "static_force"]].sel(viscoelastic=False),
@@ -315,7 +239,7 @@ def _figs8_9(outdir: Path, summary: dict, fn: xr.DataArray, log: Log) -> xr.Data
     fold_sweep = None
     for mode, visc in MODES.items():
         t0 = time.perf_counter()
-        ds = run(frequency_response_config(mode), progress=False)
+        ds = run(config_path(f"foam_frf_{mode}"), progress=False)
         log(
             f"frequency response, {mode} ({ds.sizes['mass'] * ds.sizes['accel_g']} cases x 2 sweeps x "
             f"{ds.sizes['freq_hz']} frequencies)",
@@ -348,15 +272,7 @@ def _figs8_9(outdir: Path, summary: dict, fn: xr.DataArray, log: Log) -> xr.Data
 def _continuation_figure(sweep: xr.Dataset, outdir: Path) -> dict:
     """Trace the 2.5 kg, 0.2 g, c = 10 N s/m branch through its folds and draw it over the
     Fig. 8 (c) up/down sweeps (``sweep``: dims direction × freq_hz)."""
-    cfg = {
-        "model": "foam_block",
-        "foam_block": {"mass": 2.5, "damping": DAMPING_ALT, "viscoelastic": False},
-        "excitation": {"accel_g": 0.2},
-        "sweep": {"freq_hz": [1.5, 6.0], "direction": "continuation", "harmonics": 3},
-        "steady_state": {"rtol": 1e-9, "atol": 1e-11},
-        "run": {"progress": False},
-    }
-    branch = run(cfg, progress=False)
+    branch = run(config_path("foam_continuation"), progress=False)
     folds = np.sort(branch["fold_freq_hz"].values[np.isfinite(branch["fold_freq_hz"].values)])
     plots.plot_branch(
         branch,
@@ -400,9 +316,4 @@ def reproduce_foam_block(outdir: Path, progress: bool = True) -> dict:
     return summary
 
 
-__all__ = [
-    "frequency_response_config",
-    "measure_response",
-    "natural_frequency_config",
-    "reproduce_foam_block",
-]
+__all__ = ["measure_response", "reproduce_foam_block"]

@@ -6,7 +6,7 @@ seat linearized about its static equilibrium with the mannequin, its dynamic sti
 H-point carrying the fitted person, scaled to the mannequin's supported mass so that the foam sits
 at the same preload. Written: ``human_on_seat.png`` (H-point and floor-to-head transmissibility,
 normalized apparent mass, SEAT), ``human_on_seat.nc`` and the table ``human_on_seat.md`` with the
-published figures it is compared with.
+published figures it is compared with (``templates/human_on_seat.md``).
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from __future__ import annotations
 import time
 import tomllib
 from pathlib import Path
+from string import Template
 
 import numpy as np
 import xarray as xr
@@ -24,24 +25,8 @@ from ..io import reference_data_path, to_netcdf
 from ._common import logger, rounded
 
 CALIBRATED_CONFIG = Path(__file__).resolve().parents[2] / "configs" / "examples" / "seat_frf_calibrated.toml"
-# Published figures set beside the model (each with its source; conditions differ, see the docs).
-PUBLISHED = {
-    "rigid_seat_apparent_mass_peak_hz": (
-        4.32,
-        "Fairley & Griffin 1989, J. Biomech. 22, 81-94: normalized apparent mass of 60 people on a rigid "
-        "seat (the shipped curve's peak)",
-    ),
-    "adult_seat_resonance_hz": (
-        (3.5, 5.0),
-        "Giacomin & Gallo 2003, Ergonomics 46, 1500-1512: the principal whole-body resonance of adults "
-        "on car seats 'typically' 3.5-5.0 Hz",
-    ),
-    "driver_seat_mean_transmissibility_1_60hz": (
-        0.61,
-        "Giacomin & Gallo 2003: ensemble mean floor-to-cushion transmissibility of drivers' seats over "
-        "1-60 Hz, cobblestone road at 20 and 40 km/h (SAE pad)",
-    ),
-}
+# the table's text, with the published figures it sets beside the model (each with its source)
+TABLE = Path(__file__).resolve().parent / "templates" / "human_on_seat.md"
 
 
 def human_seat_config(path: Path = CALIBRATED_CONFIG) -> dict:
@@ -91,43 +76,21 @@ def human_seat_summary(ds: xr.Dataset) -> dict:
 
 
 def human_seat_table(summary: dict) -> str:
-    """Markdown table: mannequin, person and published figures side by side."""
+    """Markdown table (``templates/human_on_seat.md``): mannequin, person and published figures."""
     m, h = summary["mannequin"], summary["person"]
-    pub = PUBLISHED
-    resonance = "resonance {}-{} Hz [2]".format(*pub["adult_seat_resonance_hz"][0])
-
-    def pk(e, k):
-        return f"{e[k]['value']:.2f} at {e[k]['freq_hz']:.2f} Hz"
-
-    rows = [
-        ("floor to H-point, peak", pk(m, "hpoint_transmissibility_peak"),
-         pk(h, "hpoint_transmissibility_peak"), resonance),
-        ("floor to head (mannequin: neck point), peak", pk(m, "head_transmissibility_peak"),
-         pk(h, "head_transmissibility_peak"), ""),
-        ("normalized apparent mass, peak", pk(m, "normalized_apparent_mass_peak"),
-         pk(h, "normalized_apparent_mass_peak"),
-         f"rigid seat: 1.51 at {pub['rigid_seat_apparent_mass_peak_hz'][0]} Hz [1]"),
-        ("mean floor-to-H-point modulus, 1-60 Hz", f"{m['mean_hpoint_transmissibility_1_60hz']:.2f}",
-         f"{h['mean_hpoint_transmissibility_1_60hz']:.2f}",
-         f"{pub['driver_seat_mean_transmissibility_1_60hz'][0]:.2f}, drivers' seats on a road [2]"),
-    ]  # fmt: skip
-    rows += [(f"SEAT (Wk), {k}", f"{m['SEAT'][k]:.2f}", f"{h['SEAT'][k]:.2f}", "") for k in m["SEAT"]]
-    lines = [
-        "# The fitted person on the calibrated seat",
-        "",
-        f"Linear, about the seat's equilibrium with the mannequin ({summary['supported_mass_kg']:.2f} kg on "
-        f"the supports); the person is the fitted preset scaled to {summary['person_body_mass_kg']:.1f} kg "
-        "so that the seat carries the same mass. Written by `jaxseat reproduce`.",
-        "",
-        "| quantity | mannequin | person | published |",
-        "|---|---|---|---|",
-        *(f"| {a} | {b} | {c} | {d} |" for a, b, c, d in rows),
-        "",
-        f"[1] {pub['rigid_seat_apparent_mass_peak_hz'][1]}.",
-        f"[2] {pub['adult_seat_resonance_hz'][1]}; {pub['driver_seat_mean_transmissibility_1_60hz'][1]}.",
-        "",
-    ]
-    return "\n".join(lines)
+    cells = {
+        "supported_mass": f"{summary['supported_mass_kg']:.2f}",
+        "body_mass": f"{summary['person_body_mass_kg']:.1f}",
+    }
+    for who, e in (("mannequin", m), ("person", h)):
+        for key, name in (("hpoint", "hpoint_transmissibility"), ("head", "head_transmissibility"),
+                          ("nam", "normalized_apparent_mass")):  # fmt: skip
+            cells[f"{who}_{key}"] = (
+                f"{e[name + '_peak']['value']:.2f} at {e[name + '_peak']['freq_hz']:.2f} Hz"
+            )
+        cells[f"{who}_mean"] = f"{e['mean_hpoint_transmissibility_1_60hz']:.2f}"
+    rows = (f"\n| SEAT (Wk), {k} | {m['SEAT'][k]:.2f} | {h['SEAT'][k]:.2f} |  |" for k in m["SEAT"])
+    return Template(TABLE.read_text(encoding="utf-8")).substitute(cells, seat_rows="".join(rows))
 
 
 def reproduce_human_seat(outdir: Path, progress: bool = True) -> dict:

@@ -1,15 +1,11 @@
 """Regenerate the seat-occupant results of the seed paper (Figs. 10–12) and their statics.
 
-``reproduce_seat`` runs three analyses of the default seat-occupant model (see the docs:
-model/seat):
-
-- the static equilibrium (``seat_posture.png``);
-- the undamped natural frequencies, linearized and from the impulse response
-  (``seat_modes.md``);
-- one frequency-response sweep, 2–16 Hz in 0.25 Hz steps (the paper used 0.5 Hz, refined near
-  the peaks), upward continuation, 3 harmonics, at 0.02, 0.05 and 0.1 g, from which Fig. 10 (H-point
-  response at 0.02 g), Fig. 11 (deflection shapes at the detected 0.02 g peaks) and Fig. 12
-  (seat-to-head transmissibility) are drawn.
+``reproduce_seat`` runs the default seat-occupant model (see the docs: model/seat) through the
+shipped configs: the static equilibrium (``configs/seat_equilibrium.toml``, ``seat_posture.png``),
+the undamped modes (``seat_modes.toml``, ``seat_modes.md``), the frequency response behind Figs.
+10 (H-point response at the first level), 11 (deflection shapes at its detected peaks) and 12
+(seat-to-head transmissibility) (``seat_frf.toml``) and its transient spot check
+(``seat_spot_check.toml``).
 
 Each figure gets the NetCDF slice behind it and the resolved config (TOML) beside it. The
 numbers that matter are returned (and merged into the ``summary.json`` of
@@ -28,52 +24,11 @@ import xarray as xr
 
 from .. import plots
 from ..analyses import find_peaks, run
-from ._common import logger, rounded, write_dataset
+from ._common import config, config_path, logger, rounded, write_dataset
 
-SEAT_LEVELS = (0.02, 0.05, 0.1)  # g, Fig. 12 (Fig. 10 and 11 at the first)
-SEAT_FREQ_HZ = {"start": 2.0, "stop": 16.0, "step": 0.25}
-
-
-def equilibrium_config() -> dict:
-    return {"model": "seat_occupant", "analysis": {"kind": "equilibrium"}, "run": {"progress": False}}
-
-
-def modes_config() -> dict:
-    return {"model": "seat_occupant", "analysis": {"kind": "modes"}, "run": {"progress": False}}
-
-
-SPOT_FREQ_HZ = (3.0, 5.75, 8.0, 12.0)  # the transient spot check: the 0.02 g peaks and two flanks
-
-
-def seat_response_config() -> dict:
-    """The one seat frequency-response run behind Figs. 10–12: harmonic balance (H = 8, N = 64,
-    no Floquet multipliers: the figures do not use them; every orbit's period check is kept)."""
-    return {
-        "model": "seat_occupant",
-        "excitation": {"accel_g": list(SEAT_LEVELS)},
-        "sweep": {
-            "freq_hz": dict(SEAT_FREQ_HZ),
-            "direction": "up",
-            "harmonics": 3,
-            "method": "harmonic_balance",
-        },
-        "harmonic_balance": {"floquet": "none"},
-        "analysis": {"kind": "frequency_response"},
-        "run": {"progress": False},
-    }
-
-
-def spot_check_config() -> dict:
-    """The transient method at ``SPOT_FREQ_HZ`` (every level, each point from the static
-    equilibrium): an independent check of the harmonic-balance sweep."""
-    return {
-        "model": "seat_occupant",
-        "excitation": {"accel_g": list(SEAT_LEVELS)},
-        "sweep": {"freq_hz": list(SPOT_FREQ_HZ), "direction": "independent", "harmonics": 3},
-        "analysis": {"kind": "frequency_response"},
-        "run": {"progress": False},
-    }
-
+SEAT_LEVELS = tuple(config("seat_frf")["excitation"]["accel_g"])  # g, Fig. 12 (Figs. 10, 11 at the first)
+# the transient spot check (configs/seat_spot_check.toml): the 0.02 g peaks and two flanks
+SPOT_FREQ_HZ = tuple(config("seat_spot_check")["sweep"]["freq_hz"])
 
 SPOT_OUTPUTS = ("hip_z", "hip_x", "sth_vertical", "sth_fore_aft")
 
@@ -224,9 +179,9 @@ def reproduce_seat(outdir: Path, progress: bool = True) -> dict:
 
 
 def seat_spot_check(outdir: Path) -> xr.Dataset:
-    """Run the transient spot check (``spot_check_config``) and write it to
+    """Run the transient spot check (``configs/seat_spot_check.toml``) and write it to
     ``outdir/seat_spot_check.nc``; it needs nothing of the sweep, so it may run beside it."""
-    spot = run(spot_check_config(), progress=False)
+    spot = run(config_path("seat_spot_check"), progress=False)
     note = "transient spot check of the harmonic-balance sweep"
     write_dataset(spot, Path(outdir) / "seat_spot_check", note)
     return spot
@@ -254,7 +209,7 @@ def seat_figures(outdir: Path, progress: bool = True) -> tuple[dict, xr.Dataset]
     summary: dict = {}
 
     t0 = time.perf_counter()
-    eq = run(equilibrium_config(), progress=False)
+    eq = run(config_path("seat_equilibrium"), progress=False)
     write_dataset(eq, outdir / "seat_posture", "static equilibrium of the default seat-occupant model")
     plots.plot_posture(eq, outdir / "seat_posture.png")
     summary["equilibrium"] = measure_equilibrium(eq)
@@ -262,7 +217,7 @@ def seat_figures(outdir: Path, progress: bool = True) -> tuple[dict, xr.Dataset]
     log("seat_posture.png  static equilibrium", t0)
 
     t0 = time.perf_counter()
-    md = run(modes_config(), progress=False)
+    md = run(config_path("seat_modes"), progress=False)
     write_dataset(md, outdir / "seat_modes", "undamped modes, both variants, both methods")
     plots.modes_table(md, outdir / "seat_modes.md")
     summary["modes"] = measure_modes(md)
@@ -271,7 +226,7 @@ def seat_figures(outdir: Path, progress: bool = True) -> tuple[dict, xr.Dataset]
     modes_hz = md["natural_frequency"].sel(variant="viscoelastic").values
 
     t0 = time.perf_counter()
-    fr = run(seat_response_config(), progress=False)
+    fr = run(config_path("seat_frf"), progress=False)
     walls["frequency_response"] = rounded(time.perf_counter() - t0)
     log(
         f"seat frequency response ({fr.sizes['accel_g']} levels x {fr.sizes['freq_hz']} frequencies)",
@@ -314,7 +269,5 @@ __all__ = [
     "measure_seat_response",
     "reproduce_seat",
     "seat_figures",
-    "seat_response_config",
     "seat_spot_check",
-    "spot_check_config",
 ]
