@@ -45,6 +45,7 @@ from jaxseat.comfort import (
     input_spectrum,
     road_time_psd,
 )
+from jaxseat.foam import TABLE1_A, TABLE1_K
 from jaxseat.identification import (
     Bounded,
     OptimizerSettings,
@@ -55,14 +56,19 @@ from jaxseat.identification import (
 from jaxseat.io import to_netcdf
 from jaxseat.models.seat import Equilibrium, SeatOccupant
 from jaxseat.plots import plot_seat_design
-from jaxseat.reproduce import DEFAULT_DESIGN, HIP_Z, default_seat, design_model, ride_config
+from jaxseat.reproduce import HIP_Z, default_seat, design_model
 
 from .common import logger
 
+RIDE_LEAD_IN_S = 3.0  # s of the periodic record run before saving (decay of the start)
+# Integrator settings of the nonlinear rides: the seat's foam dampers switch on and off with
+# contact, so a 23 s ride at full EM6 level can take 10^5-10^6 steps (the default limit is 2e5).
+RIDE_SETTINGS = {"rtol": 1e-6, "atol": 1e-8, "max_steps": 3_000_000}
+RIDE_CHUNK = 1  # seeds per compiled call: no lane waits for the slowest seed, each seed resumable
 DESIGN_PARAMETERS = (
-    Bounded("seat.foam_thickness_bottom", DEFAULT_DESIGN[0], 0.02, 0.12, "log_sigmoid"),
-    Bounded("foam.stiffness_scale", DEFAULT_DESIGN[1], 0.3, 3.0, "log_sigmoid"),
-    Bounded("seat.damping", DEFAULT_DESIGN[2], 5.0, 400.0, "log_sigmoid"),
+    Bounded("seat.foam_thickness_bottom", 0.05, 0.02, 0.12, "log_sigmoid"),
+    Bounded("foam.stiffness_scale", 1.0, 0.3, 3.0, "log_sigmoid"),
+    Bounded("seat.damping", 40.0, 5.0, 400.0, "log_sigmoid"),
 )
 DESIGN_UNITS = ("m", "1", "N s/m")
 H_TOLERANCE = 0.010  # m, H-point height window about the default
@@ -244,6 +250,39 @@ def gradient_check(base, theta, q_guess, psd, f_hz=DESIGN_FREQ_HZ, rel_step: flo
 
 
 # --- verification by the nonlinear ride analysis --------------------------------------------------
+def ride_config(theta, name: str, seeds, duration: float, fs: float, base_foam=None, scale=1.0) -> dict:
+    """The ``analysis.kind = "ride"`` config of design θ under input ``name`` (an EM class or
+    ``road_<class>_<km/h>``; one run, seeds a grid; ``scale``: the level, a list makes it a grid
+    dimension)."""
+    k = np.asarray(TABLE1_K if base_foam is None else base_foam.k)
+    a = np.asarray(TABLE1_A if base_foam is None else base_foam.a)
+    if name in INPUT_CLASSES:
+        exc = {"kind": "spectrum", "spectrum": name}
+    else:
+        _, road_class, speed = name.split("_")
+        exc = {"kind": "road", "road_class": road_class, "speed_kmh": float(speed)}
+    exc |= {"duration": duration, "sample_rate": fs, "seed": list(seeds), "lead_in": RIDE_LEAD_IN_S}
+    exc["scale"] = list(scale) if isinstance(scale, (list, tuple)) else float(scale)
+    return {
+        "model": "seat_occupant",
+        "seat": {"damping": float(theta[2]), "foam_thickness": {"bottom": float(theta[0])}},
+        "foam": {"k": (k * theta[1]).tolist(), "a": (a * theta[1]).tolist()},
+        "excitation": exc,
+        "analysis": {"kind": "ride"},
+        "steady_state": dict(RIDE_SETTINGS),
+        "run": {"progress": False, "chunk_size": RIDE_CHUNK},
+    }
+
+
+def thickness_ride_seat(thickness_mm: float, name: str, duration: float, fs: float, seeds: int = 4):
+    """SEAT per seed of nonlinear rides under input ``name`` of the default design with a
+    ``thickness_mm`` thick cushion foam (the time-domain points that ``jaxseat reproduce
+    --with-fits`` adds to the ride figure of SEAT against thickness)."""
+    theta = theta_default()
+    theta[0] = thickness_mm * 1e-3
+    return run(ride_config(theta, name, range(seeds), duration, fs), progress=False)["SEAT"].values.ravel()
+
+
 def t_interval(x, level: float = 0.95) -> dict:
     """Mean and the Student-t confidence interval of the mean over seeds."""
     x = np.asarray(x, float).ravel()

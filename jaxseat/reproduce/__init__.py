@@ -4,8 +4,6 @@ experiments, the posture study and the seat design are scripts in ``experiments/
 from ._foam_block import reproduce_foam_block as reproduce_foam_block
 from ._human_seat import reproduce_human_seat as reproduce_human_seat
 from ._paper import reproduce as reproduce
-from ._ride import DEFAULT_DESIGN as DEFAULT_DESIGN
 from ._ride import HIP_Z as HIP_Z
 from ._ride import default_seat as default_seat
 from ._ride import design_model as design_model
-from ._ride import ride_config as ride_config

@@ -21,7 +21,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from ._common import rounded
-from ._fits import reproduce_fits
+from ._fits import reproduce_fits, thickness_ride_seat
 from ._foam_block import reproduce_foam_block
 from ._human_seat import reproduce_human_seat
 from ._ride import reproduce_ride
@@ -48,8 +48,9 @@ def _init_worker(settings: dict) -> None:
         jax.config.update(k, v)
 
 
-def _ride_time_points(with_fits: bool) -> tuple:
-    return (30, 50, 80) if with_fits else ()
+def _ride_time_points(with_fits: bool) -> dict:
+    """The nonlinear rides of the ride figure: none, or with the fits at 30, 50 and 80 mm."""
+    return {"time_points": (30, 50, 80), "time_seat": thickness_ride_seat} if with_fits else {}
 
 
 def reproduce(outdir: Path, progress: bool = True, with_fits: bool = False, jobs: int = 1) -> dict:
@@ -73,7 +74,7 @@ def reproduce(outdir: Path, progress: bool = True, with_fits: bool = False, jobs
         summary = reproduce_foam_block(outdir, progress)
         summary["seat"] = reproduce_seat(outdir, progress)
         q_seat = summary["seat"].get("equilibrium", {}).get("q")
-        summary["ride"] = reproduce_ride(outdir, progress, q_seat, time_points=_ride_time_points(with_fits))
+        summary["ride"] = reproduce_ride(outdir, progress, q_seat, **_ride_time_points(with_fits))
         summary["human_on_seat"] = reproduce_human_seat(outdir, progress)
         if with_fits:  # identification experiments: outdir/fits/
             summary["fits"] = reproduce_fits(outdir / "fits", progress)
@@ -101,7 +102,7 @@ def _reproduce_in_workers(outdir: Path, progress: bool, with_fits: bool, jobs: i
         seat_summary, fr = seat.result()
         q_seat = seat_summary.get("equilibrium", {}).get("q")
         summary = foam.result()  # the ride's resonance figure reads the foam block's sweeps too
-        ride = pool.submit(reproduce_ride, outdir, progress, q_seat, _ride_time_points(with_fits))
+        ride = pool.submit(reproduce_ride, outdir, progress, q_seat, **_ride_time_points(with_fits))
         add_spot_check(seat_summary, fr, spot.result(), progress)
         summary["seat"] = seat_summary
         summary["ride"] = ride.result()

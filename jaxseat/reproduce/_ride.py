@@ -26,9 +26,8 @@ import numpy as np
 import xarray as xr
 
 from .. import plots
-from ..analyses import normalized_apparent_mass, resonance_vs_level, run, transmissibility
+from ..analyses import normalized_apparent_mass, resonance_vs_level, transmissibility
 from ..comfort import (
-    INPUT_CLASSES,
     WEIGHTINGS,
     input_spectrum,
     running_rms,
@@ -38,7 +37,6 @@ from ..comfort import (
     weighted,
 )
 from ..comfort import weighting as weighting_response
-from ..foam import TABLE1_A, TABLE1_K
 from ..identification import base_model_from_config, settle_equilibrium
 from ..io import to_netcdf
 from ..models.seat import Equilibrium, SeatOccupant
@@ -50,13 +48,6 @@ THICKNESS_MM = tuple(np.arange(30.0, 100.1, 2.5))
 NEWTON_ITERATIONS = 10  # per substep of the thickness continuation
 SUBSTEPS = 4  # Newton continuation steps per 2.5 mm grid step
 HIP_Z = 1  # output index of the H-point's vertical motion (seat frame)
-# The default seat as a design θ: cushion foam thickness (m), stress-law scale (1), element damping (N s/m)
-DEFAULT_DESIGN = (0.05, 1.0, 40.0)
-RIDE_LEAD_IN_S = 3.0  # s of the periodic record run before saving (decay of the start)
-# Integrator settings of the nonlinear rides: the seat's foam dampers switch on and off with
-# contact, so a 23 s ride at full EM6 level can take 10^5-10^6 steps (the default limit is 2e5).
-RIDE_SETTINGS = {"rtol": 1e-6, "atol": 1e-8, "max_steps": 3_000_000}
-RIDE_CHUNK = 1  # seeds per compiled call: no lane waits for the slowest seed, each seed resumable
 
 
 def design_model(base: SeatOccupant, theta, q_guess) -> SeatOccupant:
@@ -75,30 +66,6 @@ def default_seat() -> tuple[SeatOccupant, np.ndarray]:
     base, _ = base_model_from_config()
     q = np.asarray(settle_equilibrium(base).q)
     return eqx.tree_at(lambda m: m.q_guess, base, jnp.asarray(q)), q
-
-
-def ride_config(theta, name: str, seeds, duration: float, fs: float, base_foam=None, scale=1.0) -> dict:
-    """The ``analysis.kind = "ride"`` config of design θ under input ``name`` (an EM class or
-    ``road_<class>_<km/h>``; one run, seeds a grid; ``scale``: the level, a list makes it a grid
-    dimension)."""
-    k = np.asarray(TABLE1_K if base_foam is None else base_foam.k)
-    a = np.asarray(TABLE1_A if base_foam is None else base_foam.a)
-    if name in INPUT_CLASSES:
-        exc = {"kind": "spectrum", "spectrum": name}
-    else:
-        _, road_class, speed = name.split("_")
-        exc = {"kind": "road", "road_class": road_class, "speed_kmh": float(speed)}
-    exc |= {"duration": duration, "sample_rate": fs, "seed": list(seeds), "lead_in": RIDE_LEAD_IN_S}
-    exc["scale"] = list(scale) if isinstance(scale, (list, tuple)) else float(scale)
-    return {
-        "model": "seat_occupant",
-        "seat": {"damping": float(theta[2]), "foam_thickness": {"bottom": float(theta[0])}},
-        "foam": {"k": (k * theta[1]).tolist(), "a": (a * theta[1]).tolist()},
-        "excitation": exc,
-        "analysis": {"kind": "ride"},
-        "steady_state": dict(RIDE_SETTINGS),
-        "run": {"progress": False, "chunk_size": RIDE_CHUNK},
-    }
 
 
 def weighting_dataset(f_hz=None) -> xr.Dataset:
@@ -219,9 +186,10 @@ def ride_record_dataset(trans: np.ndarray, seed: int = 0) -> xr.Dataset:
     return ds
 
 
-def thickness_dataset(resp: xr.Dataset, time_points=(), seeds=4) -> xr.Dataset:
-    """SEAT (EM6, spectral shortcut) on the thickness grid of ``resp``; nonlinear rides at
-    ``time_points`` (mm, ``seeds`` records each)."""
+def thickness_dataset(resp: xr.Dataset, time_points=(), time_seat=None) -> xr.Dataset:
+    """SEAT (EM6, spectral shortcut) on the thickness grid of ``resp``; with ``time_seat``
+    ((thickness mm, input, duration s, fs Hz) -> SEAT per seed of nonlinear rides), those at
+    ``time_points`` (mm)."""
     f = resp["freq_hz"].values
     psd = np.asarray(input_spectrum(RIDE_INPUT, f))
     seat = spectral_seat(resp["transmissibility"].values, f, psd)
@@ -236,13 +204,8 @@ def thickness_dataset(resp: xr.Dataset, time_points=(), seeds=4) -> xr.Dataset:
         coords={"thickness_mm": ("thickness_mm", resp["thickness_mm"].values, {"units": "mm"})},
         attrs={"title": f"SEAT under {RIDE_INPUT} against seat-cushion foam thickness"},
     )
-    if time_points:
-        vals = []
-        for tp in time_points:
-            theta = np.array(DEFAULT_DESIGN)
-            theta[0] = tp * 1e-3
-            r = run(ride_config(theta, RIDE_INPUT, range(seeds), RIDE_DURATION, RIDE_FS), progress=False)
-            vals.append(r["SEAT"].values.ravel())
+    if time_points and time_seat is not None:
+        vals = [np.asarray(time_seat(tp, RIDE_INPUT, RIDE_DURATION, RIDE_FS)) for tp in time_points]
         ds["SEAT_time"] = (("thickness_time_mm", "seed"), np.asarray(vals), {"units": "1"})
         ds = ds.assign_coords(thickness_time_mm=("thickness_time_mm", np.asarray(time_points, float)))
     return ds
@@ -290,8 +253,11 @@ def reproduce_ride(
     q_seat: dict | None = None,
     time_points=(),
     thickness_mm=THICKNESS_MM,
+    time_seat=None,
 ) -> dict:
-    """Write the ride figures (PNG + NetCDF) into ``outdir``; return their key numbers."""
+    """Write the ride figures (PNG + NetCDF) into ``outdir``; return their key numbers. With
+    ``time_seat`` (as in ``thickness_dataset``; ``--with-fits`` passes the experiments' rides)
+    the thickness figure gets those at ``time_points`` (mm)."""
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     log = logger(progress)
@@ -311,7 +277,7 @@ def reproduce_ride(
     summary["em6_seat_linear_SEAT_seed0"] = rounded(rec.attrs["SEAT"])
     log("ride_weightings.png, ride_em6_seat.png", t0)
     t0 = time.perf_counter()
-    th = thickness_dataset(resp, time_points=time_points)
+    th = thickness_dataset(resp, time_points, time_seat)
     to_netcdf(th, outdir / "ride_seat_vs_thickness.nc")
     plots.plot_seat_vs_thickness(th, outdir / "ride_seat_vs_thickness.png")
     summary["seat_vs_thickness"] = {  # None: the equilibrium did not converge
