@@ -26,7 +26,7 @@ import numpy as np
 import xarray as xr
 
 from .. import plots
-from ..analyses import normalized_apparent_mass, resonance_vs_level, run, transmissibility
+from ..analyses import normalized_apparent_mass, resonance_vs_level, transmissibility
 from ..comfort import (
     WEIGHTINGS,
     input_spectrum,
@@ -38,15 +38,33 @@ from ..comfort import (
 )
 from ..comfort import weighting as weighting_response
 from ..io import to_netcdf
-from ..seat import Equilibrium, base_model_from_config
+from ..seat import Equilibrium, SeatOccupant, base_model_from_config, settle_equilibrium
 from ._common import logger, rounded
-from ._seat_design import HIP_Z, design_model, ride_config, theta_default
 
 RIDE_INPUT = "EM6"
 RIDE_FS, RIDE_DURATION = 200.0, 20.0
 THICKNESS_MM = tuple(np.arange(30.0, 100.1, 2.5))
 NEWTON_ITERATIONS = 10  # per substep of the thickness continuation
 SUBSTEPS = 4  # Newton continuation steps per 2.5 mm grid step
+HIP_Z = 1  # output index of the H-point's vertical motion (seat frame)
+
+
+def design_model(base: SeatOccupant, theta, q_guess) -> SeatOccupant:
+    """``base`` with the design θ = (cushion foam thickness m, stress-law scale 1, element damping
+    N s/m) and the Newton start ``q_guess``."""
+    foam = base.foam
+    return eqx.tree_at(
+        lambda m: (m.seat.foam_thickness_bottom, m.seat.damping, m.foam.k, m.foam.a, m.q_guess),
+        base,
+        (theta[0], theta[2], foam.k * theta[1], foam.a * theta[1], jnp.asarray(q_guess)),
+    )
+
+
+def default_seat() -> tuple[SeatOccupant, np.ndarray]:
+    """The default seat-occupant model with ``q_guess`` at its settled equilibrium, and that q*."""
+    base, _ = base_model_from_config()
+    q = np.asarray(settle_equilibrium(base).q)
+    return eqx.tree_at(lambda m: m.q_guess, base, jnp.asarray(q)), q
 
 
 def weighting_dataset(f_hz=None) -> xr.Dataset:
@@ -63,11 +81,9 @@ def weighting_dataset(f_hz=None) -> xr.Dataset:
 def seat_at_equilibrium(q_seat: dict | None = None):
     """The default seat with ``q_guess`` at its equilibrium (``q_seat``: the ``reproduce`` summary's
     ``seat.equilibrium.q``; None settles it, ~10-25 s)."""
-    base, _ = base_model_from_config()
     if q_seat is None:
-        from ._seat_design import default_seat
-
         return default_seat()
+    base, _ = base_model_from_config()
     q = np.array(
         [q_seat["xi_m"], q_seat["zeta_m"]]
         + [np.deg2rad(q_seat[f"theta{i}_deg"]) for i in (1, 2, 3)]
@@ -169,9 +185,10 @@ def ride_record_dataset(trans: np.ndarray, seed: int = 0) -> xr.Dataset:
     return ds
 
 
-def thickness_dataset(resp: xr.Dataset, time_points=(), seeds=4) -> xr.Dataset:
-    """SEAT (EM6, spectral shortcut) on the thickness grid of ``resp``; nonlinear rides at
-    ``time_points`` (mm, ``seeds`` records each)."""
+def thickness_dataset(resp: xr.Dataset, time_points=(), time_seat=None) -> xr.Dataset:
+    """SEAT (EM6, spectral shortcut) on the thickness grid of ``resp``; with ``time_seat``
+    ((thickness mm, input, duration s, fs Hz) -> SEAT per seed of nonlinear rides), those at
+    ``time_points`` (mm)."""
     f = resp["freq_hz"].values
     psd = np.asarray(input_spectrum(RIDE_INPUT, f))
     seat = spectral_seat(resp["transmissibility"].values, f, psd)
@@ -186,13 +203,8 @@ def thickness_dataset(resp: xr.Dataset, time_points=(), seeds=4) -> xr.Dataset:
         coords={"thickness_mm": ("thickness_mm", resp["thickness_mm"].values, {"units": "mm"})},
         attrs={"title": f"SEAT under {RIDE_INPUT} against seat-cushion foam thickness"},
     )
-    if time_points:
-        vals = []
-        for tp in time_points:
-            theta = theta_default()
-            theta[0] = tp * 1e-3
-            r = run(ride_config(theta, RIDE_INPUT, range(seeds), RIDE_DURATION, RIDE_FS), progress=False)
-            vals.append(r["SEAT"].values.ravel())
+    if time_points and time_seat is not None:
+        vals = [np.asarray(time_seat(tp, RIDE_INPUT, RIDE_DURATION, RIDE_FS)) for tp in time_points]
         ds["SEAT_time"] = (("thickness_time_mm", "seed"), np.asarray(vals), {"units": "1"})
         ds = ds.assign_coords(thickness_time_mm=("thickness_time_mm", np.asarray(time_points, float)))
     return ds
@@ -240,8 +252,11 @@ def reproduce_ride(
     q_seat: dict | None = None,
     time_points=(),
     thickness_mm=THICKNESS_MM,
+    time_seat=None,
 ) -> dict:
-    """Write the ride figures (PNG + NetCDF) into ``outdir``; return their key numbers."""
+    """Write the ride figures (PNG + NetCDF) into ``outdir``; return their key numbers. With
+    ``time_seat`` (as in ``thickness_dataset``; ``--with-fits`` passes the experiments' rides)
+    the thickness figure gets those at ``time_points`` (mm)."""
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     log = logger(progress)
@@ -261,7 +276,7 @@ def reproduce_ride(
     summary["em6_seat_linear_SEAT_seed0"] = rounded(rec.attrs["SEAT"])
     log("ride_weightings.png, ride_em6_seat.png", t0)
     t0 = time.perf_counter()
-    th = thickness_dataset(resp, time_points=time_points)
+    th = thickness_dataset(resp, time_points, time_seat)
     to_netcdf(th, outdir / "ride_seat_vs_thickness.nc")
     plots.plot_seat_vs_thickness(th, outdir / "ride_seat_vs_thickness.png")
     summary["seat_vs_thickness"] = {  # None: the equilibrium did not converge

@@ -229,7 +229,8 @@ def calibrate_seat(
         base_config: a single-seat ``seat_occupant`` config (dict); default the model's defaults.
         names: config addresses to fit (keys of ``PARAMETERS``).
         bounds: {name: (lower, upper)} overriding ``PARAMETERS`` (physical units).
-        targets: the target peaks (e.g. ``jaxseat.reproduce.PAPER_TARGETS``, the paper's Fig. 10).
+        targets: the target peaks (e.g. the paper's Fig. 10 peaks,
+            ``experiments/paper/calibration_setup.py``).
         starts: driver starts: the base values, then Latin-hypercube points. Candidates are drawn
             within ``start_spread`` × each range around the base value (most of the full box has
             no stable, plausible seated equilibrium), each settled from the generic posture or

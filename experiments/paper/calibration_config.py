@@ -12,8 +12,8 @@ from typing import Any
 import numpy as np
 import tomli_w
 
-from ..seat import CalibrationResult
-from ..setups import load_config
+from jaxseat.seat import CalibrationResult
+from jaxseat.setups import load_config
 
 SCRIPT = "experiments/calibrate_seat.py"
 

@@ -30,8 +30,8 @@ import jax.numpy as jnp
 import numpy as np
 import xarray as xr
 
-from ..io import to_netcdf
-from ..seat import (
+from jaxseat.io import to_netcdf
+from jaxseat.seat import (
     Occupant,
     Seat,
     SeatOccupant,
@@ -42,8 +42,9 @@ from ..seat import (
     plot_posture_study,
     settle,
 )
-from ._common import logger, rounded
-from ._posture_claims import claims, mannequin_table
+
+from .common import logger, rounded
+from .posture_claims import claims, mannequin_table
 
 DEG = np.pi / 180.0
 VARIANTS = {"none": (False, False), "head": (True, False), "back": (False, True), "head+back": (True, True)}
