@@ -35,8 +35,8 @@ def foam_block_run(n_mass, n_level, n_freq, rtol, atol, method="transient"):
     import jax.numpy as jnp
 
     import jaxseat
-    from jaxseat.analyses import build_foam_blocks
     from jaxseat.engine import SOLVERS
+    from jaxseat.foam_block import build_foam_blocks
 
     masses, levels, freqs = _grid(n_mass, n_level, n_freq)
     mm, ll = (a.reshape(-1) for a in np.meshgrid(masses, levels, indexing="ij"))

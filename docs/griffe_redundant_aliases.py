@@ -1,6 +1,8 @@
-"""Griffe extensions for the docs build: a name re-exported as ``from .x import Name as Name``
-is public, so the API pages list the package's public surface without an ``__all__``; a grouped
-docstring entry (``a, b: what``) becomes one row per name."""
+"""Griffe extensions for the docs build: a package's API page lists exactly the names of its
+``__all__`` (the names it imports for its sibling packages stay off the page; a name the top level
+promotes is documented there only); without an ``__all__`` a name re-exported as
+``from .x import Name as Name`` is public. A grouped docstring entry (``a, b: what``) becomes one
+row per name."""
 
 from __future__ import annotations
 
@@ -20,6 +22,14 @@ class RedundantAliasesArePublic(griffe.Extension):
         if isinstance(node, ast.Import | ast.ImportFrom):
             if any(_redundant(n, alias.name) for n in node.names):
                 alias.public = True
+
+    def on_module_members(self, *, mod: griffe.Module, **kwargs: Any) -> None:
+        if mod.exports is None:
+            return
+        listed = {str(getattr(e, "name", e)) for e in mod.exports}
+        for name, member in mod.members.items():
+            if not name.startswith("_") and (member.is_alias or member.is_module is False):
+                member.public = name in listed
 
 
 _SECTION = re.compile(r"^(\s*)(Args|Arguments|Attributes|Parameters|Returns|Raises|Yields):\s*$")

@@ -28,7 +28,7 @@ from jax.sharding import AxisType, NamedSharding  # noqa: E402
 from jax.sharding import PartitionSpec as P  # noqa: E402
 
 import jaxseat  # noqa: E402
-from jaxseat.analyses import build_foam_blocks  # noqa: E402
+from jaxseat.foam_block import build_foam_blocks  # noqa: E402
 
 
 def main():

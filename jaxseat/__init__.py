@@ -28,7 +28,6 @@ from .engine import enable_compile_cache as enable_compile_cache
 from .engine import harmonic_balance as harmonic_balance
 from .engine import harmonic_coefficients as harmonic_coefficients
 from .engine import integrate as integrate
-from .engine import period_map as period_map
 from .engine import shooting as shooting
 from .engine import steady_state as steady_state
 from .engine import sweep as sweep
@@ -38,9 +37,6 @@ from .foam import FoamParams as FoamParams
 from .foam import cyclic_test as cyclic_test
 from .foam import elastic_stress as elastic_stress
 from .foam import energy_density as energy_density
-from .foam import in_contact as in_contact
-from .foam import out_of_range as out_of_range
-from .foam import prony_rate as prony_rate
 from .foam import storage_loss_modulus as storage_loss_modulus
 from .foam import table1 as table1
 from .foam import tangent_modulus as tangent_modulus
@@ -63,5 +59,62 @@ from .seat import linear_modes as linear_modes
 from .seat import seat_equilibrium as seat_equilibrium
 from .seat import settle as settle
 from .setups import load_config as load_config
+
+__all__ = [
+    "run",
+    "DIRECTIONS",
+    "STATUS_MEANINGS",
+    "Branch",
+    "ContinuationSettings",
+    "G",
+    "Harmonic",
+    "HarmonicBalance",
+    "PeriodicOrbit",
+    "Shooting",
+    "Status",
+    "SteadyState",
+    "SteadyStateModel",
+    "SteadyStateSettings",
+    "SteadyStateSolver",
+    "Transient",
+    "branch_events",
+    "continuation",
+    "enable_compile_cache",
+    "harmonic_balance",
+    "harmonic_coefficients",
+    "integrate",
+    "shooting",
+    "steady_state",
+    "sweep",
+    "sweep_grid",
+    "CyclicTest",
+    "FoamParams",
+    "cyclic_test",
+    "elastic_stress",
+    "energy_density",
+    "storage_loss_modulus",
+    "table1",
+    "tangent_modulus",
+    "total_stress",
+    "FoamBlock",
+    "FitResult",
+    "fit",
+    "simulate",
+    "ConfigError",
+    "COORDINATES",
+    "Equilibrium",
+    "EquilibriumError",
+    "EquilibriumReport",
+    "Occupant",
+    "Seat",
+    "SeatOccupant",
+    "check_equilibrium",
+    "impulse_frequencies",
+    "linear_modes",
+    "seat_equilibrium",
+    "settle",
+    "load_config",
+]
+
 
 __version__ = _version("jaxseat")

@@ -152,6 +152,13 @@ def test_subpackages_re_export_public_names():
 
 
 SCRIPT_DIRS = ("experiments", "benchmarks")
+# Every name in some __init__'s __all__ (the public API).
+PUBLIC = {
+    name
+    for p in PKG.rglob("__init__.py")
+    for m in re.finditer(r"^__all__ = (\[.*?\])", p.read_text(), re.M | re.S)
+    for name in ast.literal_eval(m[1])
+}
 
 
 @pytest.mark.parametrize("folder", SCRIPT_DIRS)
@@ -164,6 +171,13 @@ def test_scripts_import_public_names_only(folder):
                 private += [a.name for a in node.names if a.name.startswith("_")]
                 if private:
                     bad.append(f"{p.relative_to(ROOT)}:{node.lineno} {node.module}: {private}")
+                internal = [
+                    a.name
+                    for a in node.names
+                    if a.name not in PUBLIC and f"{node.module}.{a.name}" not in MODULES
+                ]
+                if internal:
+                    bad.append(f"{p.relative_to(ROOT)}:{node.lineno} {node.module}: not public: {internal}")
             elif isinstance(node, ast.Import):
                 for a in node.names:
                     if a.name.startswith("jaxseat") and any(s.startswith("_") for s in a.name.split(".")):
@@ -297,3 +311,62 @@ def test_model_families_do_not_import_each_other():
         if _family(m) and _family(t) and _family(m) != _family(t)
     ]
     assert not bad, "model families importing each other:\n" + "\n".join(bad)
+
+
+def _public_api(inits: dict[str, str]) -> list[str]:
+    """Problems with the public names of some ``__init__`` sources (package -> text): each has an
+    ``__all__`` of names it binds; a subpackage re-exports only its own modules; no name is in
+    two ``__all__``s (the top level's names leave their subpackage's)."""
+    bad, owner = [], {}
+    for pkg, text in inits.items():
+        tree = ast.parse(text)
+        bound = {a.asname or a.name for n in tree.body if isinstance(n, ast.ImportFrom) for a in n.names}
+        listed = [
+            n.value
+            for n in tree.body
+            if isinstance(n, ast.Assign) and [getattr(t, "id", "") for t in n.targets] == ["__all__"]
+        ]
+        if not listed:
+            bad.append(f"{pkg}: no __all__")
+            continue
+        names = [ast.literal_eval(listed[0])][0]
+        bad += [f"{pkg}: __all__ names {n!r}, which it does not import" for n in names if n not in bound]
+        if pkg != "jaxseat":
+            bad += [
+                f"{pkg}: re-exports {'.' * n.level}{n.module} (another package's names)"
+                for n in tree.body
+                if isinstance(n, ast.ImportFrom)
+                and n.level != 1
+                and any(not a.name.startswith("_") for a in n.names)
+                and any((a.asname or a.name) in names for a in n.names)
+            ]
+        for n in names:
+            if n in owner:
+                bad.append(f"{n!r} is public in both {owner[n]} and {pkg}")
+            owner[n] = pkg
+    return bad
+
+
+def _inits() -> dict[str, str]:
+    return {
+        ".".join(p.parent.relative_to(ROOT).parts): p.read_text() for p in sorted(PKG.rglob("__init__.py"))
+    }
+
+
+def test_each_public_name_is_exported_once():
+    bad = _public_api(_inits())
+    assert not bad, "public API:\n" + "\n".join(bad)
+    total = sum(
+        len(ast.literal_eval(re.search(r"^__all__ = (\[.*?\])", t, re.M | re.S)[1]))
+        for t in _inits().values()
+    )
+    assert total <= 189, f"{total} public names: the count only goes down (issue target 150)"
+
+
+def test_the_public_api_check_finds_a_name_exported_twice():
+    a = "from ._x import f as f\n__all__ = ['f']\n"
+    assert _public_api({"jaxseat.a": a, "jaxseat.b": a}) == ["'f' is public in both jaxseat.a and jaxseat.b"]
+    assert _public_api({"jaxseat.a": "from ._x import f as f\n"}) == ["jaxseat.a: no __all__"]
+    assert _public_api({"jaxseat.a": "from ..b import g as g\n__all__ = ['g']\n"}) == [
+        "jaxseat.a: re-exports ..b (another package's names)"
+    ]

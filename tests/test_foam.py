@@ -103,7 +103,7 @@ def test_elastic_beyond_strain_max_is_tangent_line():
     eps = np.linspace(EM, 1.5, 50)
     np.testing.assert_allclose(np.asarray(sig(jnp.asarray(eps))), elastic_np(K, EM, eps), rtol=1e-12)
     np.testing.assert_allclose(np.asarray(tan(jnp.asarray(eps[1:]))), poly_prime_np(K, EM), rtol=1e-12)
-    assert bool(js.out_of_range(FOAM, 0.7001)) and not bool(js.out_of_range(FOAM, 0.7))
+    assert bool(js.foam.out_of_range(FOAM, 0.7001)) and not bool(js.foam.out_of_range(FOAM, 0.7))
 
 
 @pytest.mark.parametrize("eps", [0.02, 0.3, 0.5, 0.699, 0.7, 0.701, 0.75, 0.9, 1.3])
@@ -143,7 +143,7 @@ def test_no_tension():
         assert float(js.tangent_modulus(FOAM, eps)) == 0.0
         assert float(js.energy_density(FOAM, eps)) == 0.0
         np.testing.assert_array_equal(np.asarray(js.total_stress(FOAM, jnp.full(4, eps), s_any)), 0.0)
-        assert not bool(js.in_contact(eps))
+        assert not bool(js.foam.in_contact(eps))
     # In contact a strongly negative Prony stress cannot make the foam pull: clipped at 0.
     eps = jnp.asarray([0.1, 0.3, 0.6, 0.9])
     very_negative = jnp.asarray([[-1e7, 0.0], [-5e6, -5e6], [0.0, -1e9], [-1e8, 1.0]])
@@ -157,9 +157,11 @@ def test_no_tension():
 def test_prony_rate_and_relaxation_out_of_contact():
     s = jnp.asarray([120.0, -7.0])
     a, al = np.asarray(FOAM.a), np.asarray(FOAM.alpha)
-    np.testing.assert_allclose(np.asarray(js.prony_rate(FOAM, 0.3, 0.02, s)), a * 0.02 - al * np.asarray(s))
+    np.testing.assert_allclose(
+        np.asarray(js.foam.prony_rate(FOAM, 0.3, 0.02, s)), a * 0.02 - al * np.asarray(s)
+    )
     # out of contact the face is free: ε̇ does not drive the states, they relax
-    np.testing.assert_allclose(np.asarray(js.prony_rate(FOAM, -0.01, 5.0, s)), -al * np.asarray(s))
+    np.testing.assert_allclose(np.asarray(js.foam.prony_rate(FOAM, -0.01, 5.0, s)), -al * np.asarray(s))
 
 
 def test_check_monotone():

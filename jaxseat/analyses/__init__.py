@@ -13,7 +13,7 @@ from ._ride import value_text as value_text
 from ._ride_biodynamics import normalized_apparent_mass as normalized_apparent_mass
 from ._ride_biodynamics import resonance_vs_level as resonance_vs_level
 from ._ride_linear import apparent_mass as apparent_mass
-from ._ride_linear import linear_response as linear_response
+from ._ride_linear import linear_ride_response as linear_ride_response
 from ._ride_linear import linear_seat_value as linear_seat_value
 from ._ride_linear import linearization as linearization
 from ._ride_linear import transmissibility as transmissibility
@@ -26,3 +26,21 @@ from ._seated_body import on_seat as on_seat
 from ._seated_body import seat_load as seat_load
 from ._settings import steady_settings as steady_settings
 from ._settings import steady_solver as steady_solver
+
+__all__ = [
+    "find_peaks",
+    "peak_frequency",
+    "normalized_apparent_mass",
+    "resonance_vs_level",
+    "apparent_mass",
+    "linear_ride_response",
+    "linear_seat_value",
+    "linearization",
+    "transmissibility",
+    "floor_signals",
+    "HumanOnSeat",
+    "SeatLoad",
+    "human_on_seat",
+    "on_seat",
+    "seat_load",
+]

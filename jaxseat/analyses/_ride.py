@@ -42,7 +42,7 @@ from ..engine import (
 from ..io import RunSpec, coords_for, unflatten, variable
 from ..setups import Setup, model_parameters, point_values
 from ._chunks import run_chunks
-from ._ride_linear import linear_response
+from ._ride_linear import linear_ride_response
 from ._ride_signals import EXCITATION_UNITS, FloorSignals, floor_signals
 from ._settings import steady_settings
 
@@ -126,11 +126,11 @@ def ride_one(model: SteadyStateModel, floor: jax.Array, opt: RideOptions):
     rel = jnp.asarray(opt.relative)
     acc = acc.T + rel[:, None] * floor[None, opt.lead :]
     if floor_x is None or "x" not in model.base_axes:
-        lin = linear_response(model, floor[opt.lead :], opt.fs, opt.picks, rel, aux)
+        lin = linear_ride_response(model, floor[opt.lead :], opt.fs, opt.picks, rel, aux)
     else:
         rel_x = jnp.asarray(opt.relative_x or (0.0,) * len(opt.picks))
         acc = acc + rel_x[:, None] * floor_x[None, opt.lead :]
-        lin = linear_response(
+        lin = linear_ride_response(
             model, floor[opt.lead :], opt.fs, opt.picks, rel, aux, floor_x[opt.lead :], rel_x
         )
     code = jnp.select(

@@ -232,7 +232,7 @@ def linear_seat_value(
     return spectral_seat_value(t, f_hz, psd, name)
 
 
-def linear_response(
+def linear_ride_response(
     model: SteadyStateModel,
     floor: Float[Array, " n"],
     fs: float,

@@ -7,3 +7,5 @@ from ._keys import format_keys as format_keys
 from ._main import main as main
 from ._summary import format_summary as format_summary
 from ._summary import summarize as summarize
+
+__all__ = ["run_fit_foam", "main"]

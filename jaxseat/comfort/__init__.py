@@ -37,3 +37,31 @@ from ._weighting import WeightingParams as WeightingParams
 from ._weighting import frequency_gain as frequency_gain
 from ._weighting import weighted as weighted
 from ._weighting import weighting as weighting
+
+__all__ = [
+    "crest_factor",
+    "msdv",
+    "mtvv",
+    "multiplying_factor",
+    "rms",
+    "running_rms",
+    "seat_value",
+    "spectral_seat_value",
+    "total_value",
+    "vdv",
+    "DEFAULT_BAND",
+    "ROAD_CLASSES",
+    "QuarterCar",
+    "road_floor_acceleration",
+    "road_floor_psd",
+    "road_profile",
+    "road_psd",
+    "road_time_psd",
+    "INPUT_CLASSES",
+    "input_spectrum",
+    "synthesize",
+    "WEIGHTINGS",
+    "frequency_gain",
+    "weighted",
+    "weighting",
+]

@@ -51,3 +51,15 @@ from ._sweep import SOLVERS as SOLVERS
 from ._sweep import steady_state as steady_state
 from ._sweep import sweep as sweep
 from ._sweep import sweep_grid as sweep_grid
+
+__all__ = [
+    "grid_order",
+    "HarmonicBalanceOrbit",
+    "NullProgress",
+    "Progress",
+    "TqdmProgress",
+    "grid_sharding",
+    "shard_leading",
+    "SampledSignal",
+    "SOLVERS",
+]

@@ -7,3 +7,5 @@ from ._paper import reproduce as reproduce
 from ._ride import HIP_Z as HIP_Z
 from ._ride import default_seat as default_seat
 from ._ride import design_model as design_model
+
+__all__ = ["reproduce", "HIP_Z", "default_seat", "design_model"]

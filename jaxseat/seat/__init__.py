@@ -61,3 +61,25 @@ from ._statics import storage_natural_frequencies as storage_natural_frequencies
 from ._statics import undamped_variant as undamped_variant
 from ._support import FLOOR_SHAPE_DIVISOR as FLOOR_SHAPE_DIVISOR
 from ._support import BackPivot as BackPivot
+
+__all__ = [
+    "PRESETS",
+    "body_segments",
+    "Head",
+    "CalibrationResult",
+    "calibrate_seat",
+    "base_model_from_config",
+    "linear_frf",
+    "settle_equilibrium",
+    "ObjectiveSettings",
+    "DEFAULT_NAMES",
+    "PARAMETERS",
+    "PeakTarget",
+    "initial_posture",
+    "plot_calibration",
+    "plot_posture",
+    "plot_posture_study",
+    "linear_response",
+    "storage_natural_frequencies",
+    "BackPivot",
+]
