@@ -55,8 +55,7 @@ from jaxseat.identification import (
 )
 from jaxseat.io import to_netcdf
 from jaxseat.plots import plot_seat_design
-from jaxseat.reproduce import HIP_Z, default_seat, design_model
-from jaxseat.seat import Equilibrium, SeatOccupant
+from jaxseat.seat import HIP_Z, Equilibrium, SeatOccupant, default_seat, design_model
 
 from .common import logger
 

@@ -4,8 +4,5 @@ experiments, the posture study and the seat design are scripts in ``experiments/
 from ._foam_block import reproduce_foam_block as reproduce_foam_block
 from ._human_seat import reproduce_human_seat as reproduce_human_seat
 from ._paper import reproduce as reproduce
-from ._ride import HIP_Z as HIP_Z
-from ._ride import default_seat as default_seat
-from ._ride import design_model as design_model
 
-__all__ = ["reproduce", "HIP_Z", "default_seat", "design_model"]
+__all__ = ["reproduce"]

@@ -26,7 +26,7 @@ import numpy as np
 import xarray as xr
 
 from .. import plots
-from ..analyses import normalized_apparent_mass, resonance_vs_level, transmissibility
+from ..analyses import normalized_apparent_mass, resonance_vs_level
 from ..comfort import (
     WEIGHTINGS,
     input_spectrum,
@@ -38,33 +38,12 @@ from ..comfort import (
 )
 from ..comfort import weighting as weighting_response
 from ..io import to_netcdf
-from ..seat import Equilibrium, SeatOccupant, base_model_from_config, settle_equilibrium
+from ..seat import base_model_from_config, default_seat, thickness_response
 from ._common import logger, rounded
 
 RIDE_INPUT = "EM6"
 RIDE_FS, RIDE_DURATION = 200.0, 20.0
 THICKNESS_MM = tuple(np.arange(30.0, 100.1, 2.5))
-NEWTON_ITERATIONS = 10  # per substep of the thickness continuation
-SUBSTEPS = 4  # Newton continuation steps per 2.5 mm grid step
-HIP_Z = 1  # output index of the H-point's vertical motion (seat frame)
-
-
-def design_model(base: SeatOccupant, theta, q_guess) -> SeatOccupant:
-    """``base`` with the design θ = (cushion foam thickness m, stress-law scale 1, element damping
-    N s/m) and the Newton start ``q_guess``."""
-    foam = base.foam
-    return eqx.tree_at(
-        lambda m: (m.seat.foam_thickness_bottom, m.seat.damping, m.foam.k, m.foam.a, m.q_guess),
-        base,
-        (theta[0], theta[2], foam.k * theta[1], foam.a * theta[1], jnp.asarray(q_guess)),
-    )
-
-
-def default_seat() -> tuple[SeatOccupant, np.ndarray]:
-    """The default seat-occupant model with ``q_guess`` at its settled equilibrium, and that q*."""
-    base, _ = base_model_from_config()
-    q = np.asarray(settle_equilibrium(base).q)
-    return eqx.tree_at(lambda m: m.q_guess, base, jnp.asarray(q)), q
 
 
 def weighting_dataset(f_hz=None) -> xr.Dataset:
@@ -91,69 +70,6 @@ def seat_at_equilibrium(q_seat: dict | None = None):
     base = eqx.tree_at(lambda m: m.q_guess, base, jnp.asarray(q))
     q = np.asarray(base.prepare().q)
     return eqx.tree_at(lambda m: m.q_guess, base, jnp.asarray(q)), q
-
-
-@eqx.filter_jit
-def _thickness_kernel(base, q0, path, restart, f_hz):
-    """Equilibria along the thickness path (Newton continuation, ``SUBSTEPS`` steps between grid
-    points, back to the default equilibrium where ``restart``) and the H-point transmissibility at
-    each, vmapped. One copy of the Newton solve and one of the linearization get compiled."""
-    t_default = base.seat.foam_thickness_bottom
-
-    def theta(t):
-        return jnp.stack([t, jnp.ones(()), base.seat.damping])
-
-    def newton(t, q):
-        return design_model(base, theta(t), q).solve_equilibrium(iterations=NEWTON_ITERATIONS)
-
-    def step(carry, x):
-        t, again = x
-        q, t_prev = carry
-        q = jnp.where(again, jnp.asarray(q0), q)
-        t_prev = jnp.where(again, t_default, t_prev)
-
-        def sub(k, c):
-            eq = newton(t_prev + (t - t_prev) * k / SUBSTEPS, c[0])
-            good = jnp.isfinite(eq.residual) & (eq.residual < 1e-6)
-            return jnp.where(good, eq.q, c[0]), eq  # a failed substep keeps the last good q
-
-        start = Equilibrium(q=q, lam=jnp.zeros(()), residual=jnp.full((), jnp.inf), tolerance=jnp.zeros(()))
-        q, eq = jax.lax.fori_loop(1, SUBSTEPS + 1, sub, (q, start))
-        return (q, t), eq
-
-    q0 = jnp.asarray(q0)
-    _, eq = jax.lax.scan(step, (q0, jnp.asarray(t_default)), (path, restart))
-
-    def trans(t, e):
-        return transmissibility(design_model(base, theta(t), e.q), f_hz, (HIP_Z,), jnp.ones(1), e)[0]
-
-    return jax.vmap(trans)(path, eq), eq.residual, eq.q[:, 1]
-
-
-def thickness_response(base, q0, thickness_mm=THICKNESS_MM) -> xr.Dataset:
-    """H-point transmissibility (thickness_mm × freq_hz) of the linearized seat on the record's bins
-    (0 to fs/2 in 1/T steps), each thickness at its own static equilibrium."""
-    t0 = float(base.seat.foam_thickness_bottom)
-    t = np.unique(np.round(np.append(np.asarray(thickness_mm, float) * 1e-3, t0), 9))  # default always in
-    down, up = t[t <= t0][::-1], t[t > t0]  # outward from the default, each way
-    thick = np.concatenate([down, up])
-    restart = np.zeros(thick.size, bool)
-    restart[[0, down.size if up.size else 0]] = True
-    n = int(round(RIDE_DURATION * RIDE_FS))
-    f = np.arange(n // 2 + 1) / RIDE_DURATION
-    trans, res, zeta = (
-        np.asarray(x) for x in _thickness_kernel(base, q0, jnp.asarray(thick), jnp.asarray(restart), f)
-    )
-    keep = np.sort(np.unique(thick, return_index=True)[1])
-    order = keep[np.argsort(thick[keep])]
-    return xr.Dataset(
-        {
-            "transmissibility": (("thickness_mm", "freq_hz"), trans[order], {"units": "1"}),
-            "equilibrium_residual": ("thickness_mm", res[order], {"units": "N"}),
-            "h_point_height": ("thickness_mm", zeta[order], {"units": "m"}),
-        },
-        coords={"thickness_mm": 1e3 * thick[order], "freq_hz": ("freq_hz", f, {"units": "Hz"})},
-    )
 
 
 def spectral_seat(trans: np.ndarray, f_hz: np.ndarray, psd: np.ndarray) -> np.ndarray:
@@ -268,7 +184,8 @@ def reproduce_ride(
     summary["Wk_at_1hz"] = rounded(np.abs(weighting_response("Wk", 1.0)))
     t0 = time.perf_counter()
     base, q0 = seat_at_equilibrium(q_seat)
-    resp = thickness_response(base, q0, thickness_mm)
+    n = int(round(RIDE_DURATION * RIDE_FS))
+    resp = thickness_response(base, q0, thickness_mm, np.arange(n // 2 + 1) / RIDE_DURATION)  # record bins
     i0 = int(np.argmin(np.abs(resp["thickness_mm"].values - 1e3 * float(base.seat.foam_thickness_bottom))))
     rec = ride_record_dataset(resp["transmissibility"].values[i0])
     to_netcdf(rec, outdir / "ride_em6_seat.nc")

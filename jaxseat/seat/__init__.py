@@ -21,6 +21,10 @@ from ._calibrate_parameters import PARAMETERS as PARAMETERS
 from ._calibrate_parameters import PeakTarget as PeakTarget
 from ._calibrate_parameters import parameter_values as parameter_values
 from ._calibrate_problem import StartResult as StartResult
+from ._design import HIP_Z as HIP_Z
+from ._design import default_seat as default_seat
+from ._design import design_model as design_model
+from ._design import thickness_response as thickness_response
 from ._model import COORDINATE_UNITS as COORDINATE_UNITS
 from ._model import COORDINATES as COORDINATES
 from ._model import N_Q as N_Q
@@ -63,6 +67,10 @@ from ._support import FLOOR_SHAPE_DIVISOR as FLOOR_SHAPE_DIVISOR
 from ._support import BackPivot as BackPivot
 
 __all__ = [
+    "HIP_Z",
+    "default_seat",
+    "design_model",
+    "thickness_response",
     "PRESETS",
     "body_segments",
     "Head",
