@@ -14,10 +14,9 @@ from .engine import ContinuationSettings as ContinuationSettings
 from .engine import G as G
 from .engine import Harmonic as Harmonic
 from .engine import HarmonicBalance as HarmonicBalance
-from .engine import PeriodicOrbit as PeriodicOrbit
 from .engine import Shooting as Shooting
+from .engine import Solution as Solution
 from .engine import Status as Status
-from .engine import SteadyState as SteadyState
 from .engine import SteadyStateModel as SteadyStateModel
 from .engine import SteadyStateSettings as SteadyStateSettings
 from .engine import SteadyStateSolver as SteadyStateSolver

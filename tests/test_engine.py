@@ -283,13 +283,13 @@ def test_nonlinear_vs_scipy(nl_grid, i, j):
     f = NL_FREQS[j]
     st = NL_SETTINGS
     assert nl_grid.status[i, 0, j] == js.Status.OK
-    # the engine's cycle plan: whole transient periods, then `windows` windows
+    # the engine's cycle plan: whole transient periods, then `iterations` windows
     # (the transient also covers transient_time_constants x the model's slowest relaxation time,
     # checked against the state matrix in test_foam_block.py; the plan is an input here)
     tau = float(js.FoamBlock(mass, damping, viscoelastic=visco).relaxation_time())
     seconds = max(st.transient_seconds, st.transient_time_constants * tau)
     n_tr = max(np.ceil(st.transient_cycles), np.ceil(seconds * f))
-    n_periods = n_tr + int(nl_grid.windows[i, 0, j]) * st.window_cycles
+    n_periods = n_tr + int(nl_grid.iterations[i, 0, j]) * st.window_cycles
     ref = NumpyBlock(mass, damping, visco)
     u, eps = ref.last_window(level * G, f, n_periods, st.window_cycles, st.samples_per_cycle)
     want = dft(u, st.samples_per_cycle, st.harmonics)
@@ -319,11 +319,11 @@ def test_vmap_matches_python_loop(nl_grid):
         rel = 1e-10 if level < 1.0 else 1e-7
         np.testing.assert_allclose(c_vmap, c_loop, rtol=0, atol=rel * scale)
         np.testing.assert_array_equal(nl_grid.status[i], np.asarray(one.status))
-        np.testing.assert_array_equal(nl_grid.windows[i], np.asarray(one.windows))
-        # end states per component (u in m, u̇ in m/s, s in Pa): relative to each component's scale
-        y_loop = np.asarray(one.y_end)
+        np.testing.assert_array_equal(nl_grid.iterations[i], np.asarray(one.iterations))
+        # phase-0 (end) states per component (u in m, u̇ in m/s, s in Pa): relative to each component's scale
+        y_loop = np.asarray(one.y0)
         y_scale = np.max(np.abs(y_loop), axis=(0, 1)) + 1e-300
-        assert np.all(np.abs(nl_grid.y_end[i] - y_loop) <= 100 * rel * y_scale)
+        assert np.all(np.abs(nl_grid.y0[i] - y_loop) <= 100 * rel * y_scale)
 
 
 # --- continuation ---------------------------------------------------------------------------------
@@ -391,5 +391,5 @@ def test_failure_flagging():
     for i, j in ((0, 0), (1, 0), (1, 1)):
         assert np.all(np.isnan(out.coeffs[i, j]))
         assert not out.converged[i, j]
-        assert np.all(np.isnan(out.y_end[i, j])) and np.isnan(out.diagnostics[i, j, 0])
+        assert np.all(np.isnan(out.y0[i, j])) and np.isnan(out.diagnostics[i, j, 0])
     assert set(np.unique(out.status)) <= set(js.STATUS_MEANINGS)

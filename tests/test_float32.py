@@ -39,7 +39,7 @@ SCRIPT = textwrap.dedent(
     print(json.dumps(dict(
         x64=bool(jax.config.jax_enable_x64),
         dtype=str(out.coeffs.dtype),
-        state_dtype=str(out.y_end.dtype),
+        state_dtype=str(out.y0.dtype),
         status=np.asarray(out.status).tolist(),
         amp1=np.abs(np.asarray(out.coeffs)[:, 0, :, 0, 1]).tolist(),
     )))

@@ -23,6 +23,7 @@ from jaxseat.engine import (
     hb_continuation,
     shooting,
 )
+from jaxseat.engine._harmonic_balance import masked_orbit
 
 G = 9.81
 TIGHT = dict(harmonics=3, rtol=1e-11, atol=1e-13)
@@ -107,10 +108,12 @@ def test_harmonic_one_matches_shooting(visco, mass, level_g, freqs, h, n):
     assert np.all(np.asarray(o.status) == Status.OK)
     a_hb, a_sh = np.abs(np.asarray(o.coeffs[:, 0, 1])), np.abs(np.asarray(sh.coeffs[:, 0, 1]))
     err = np.abs(a_hb - a_sh) / a_sh
-    print("relative |X_1| error", err, "defect", np.asarray(o.period_defect))
+    print("relative |X_1| error", err, "defect", np.asarray(o.stats["period_defect"]))
     assert np.max(err) < 1e-4
-    assert np.max(np.asarray(o.period_defect)) < (1e-3 if h >= 16 else 1e-6)
-    np.testing.assert_allclose(np.asarray(o.floquet_max), np.asarray(sh.floquet_max), rtol=1e-5)
+    assert np.max(np.asarray(o.stats["period_defect"])) < (1e-3 if h >= 16 else 1e-6)
+    np.testing.assert_allclose(
+        np.asarray(o.stats["floquet_max"]), np.asarray(sh.stats["floquet_max"]), rtol=1e-5
+    )
     if h >= 16:
         assert float(np.min(np.asarray(o.diagnostics[:, 1]))) > 0.02
 
@@ -126,8 +129,8 @@ def test_hill_multipliers_agree_with_the_monodromy():
     for fl in ("monodromy", "hill"):
         hb = HarmonicBalance(harmonics=10, samples=64, floquet=fl)
         res[fl] = jax.jit(lambda hb=hb: harmonic_balance(model, drive, st, hb))()
-    assert abs(float(res["hill"].floquet_max) - float(res["monodromy"].floquet_max)) < 1e-6
-    assert bool(res["hill"].stable) and float(res["hill"].period_defect) < 1e-6
+    assert abs(float(res["hill"].stats["floquet_max"]) - float(res["monodromy"].stats["floquet_max"])) < 1e-6
+    assert bool(res["hill"].stats["stable"]) and float(res["hill"].stats["period_defect"]) < 1e-6
 
 
 def _amp(c, freq, st, hb):
@@ -188,7 +191,7 @@ def test_non_converging_points_are_flagged_and_the_batch_returns():
     status = np.asarray(out.status)
     assert status.tolist() == [Status.OK, Status.HB_NOT_CONVERGED, Status.NONFINITE]
     assert np.isfinite(np.asarray(out.coeffs[0])).all() and bool(out.converged[0])
-    ss = jax.vmap(lambda o: o.to_steady_state())(out)
+    ss = jax.vmap(masked_orbit)(out)
     assert np.isnan(np.asarray(ss.coeffs[1:])).all() and not bool(ss.converged[1:].any())
 
 
@@ -211,11 +214,14 @@ def test_sweeps_in_every_direction_match_shooting_through_the_hysteresis():
     ind = run("independent")
     sh = jax.jit(lambda: jaxseat.sweep(model, accel, freqs, st, "both", solver=jaxseat.Shooting()))()
     a, b = np.abs(np.asarray(both.coeffs[:, :, 0, 1])), np.abs(np.asarray(sh.coeffs[:, :, 0, 1]))
-    assert bool(both.converged.all()) and bool((np.asarray(both.floquet_max) <= 1 + 1e-9).all())
+    assert bool(both.converged.all()) and bool((np.asarray(both.stats["floquet_max"]) <= 1 + 1e-9).all())
     assert np.max(np.abs(a - b) / b) < 1e-4
     assert np.max(np.abs(a[0] - a[1]) / a[0]) > 0.1  # the two directions differ: hysteresis
-    assert np.max(np.asarray(both.period_defect)) < 1e-3  # H = 10 truncation at 0.02 m amplitude
-    assert int(np.asarray(both.harmonics_used).min()) == 10 and float(np.max(both.hb_residual)) < 1e-8
+    assert np.max(np.asarray(both.stats["period_defect"])) < 1e-3  # H = 10 truncation at 0.02 m amplitude
+    assert (
+        int(np.asarray(both.stats["harmonics_used"]).min()) == 10
+        and float(np.max(both.stats["hb_residual"])) < 1e-8
+    )
     # Outside the hysteresis range the independent sweep finds the up sweep's orbit. Points that
     # failed the fast first pass were re-solved from their nearest converged neighbour at H = 10
     # (then they equal the HB up sweep to Newton's tolerance) or at 2H = 20 (then they match
@@ -223,7 +229,7 @@ def test_sweeps_in_every_direction_match_shooting_through_the_hysteresis():
     a_ind = np.abs(np.asarray(ind.coeffs[0, :, 0, 1]))
     outside = np.asarray((freqs < 3.09) | (freqs > 3.27))
     ok = np.asarray(ind.status[0]) == Status.OK
-    h_used = np.asarray(ind.harmonics_used[0])
+    h_used = np.asarray(ind.stats["harmonics_used"][0])
     assert ok[outside].sum() >= outside.sum() - 1
     for h, ref in ((10, a[0]), (20, b[0])):
         sel = outside & ok & (h_used == h)
@@ -421,11 +427,11 @@ def test_seat_matches_shooting():
             "max error",
             err.max(),
             "defect",
-            np.asarray(o.period_defect),
+            np.asarray(o.stats["period_defect"]),
             "iterations",
             np.asarray(o.iterations),
         )
         assert err.max() < 1e-4
-        assert np.max(np.asarray(o.period_defect)) < 1e-4
-        assert bool(np.asarray(o.stable).all())
+        assert np.max(np.asarray(o.stats["period_defect"])) < 1e-4
+        assert bool(np.asarray(o.stats["stable"]).all())
     assert np.max(np.abs(amps["dense"] - amps["structured"]) / np.max(a_sh, axis=0)) < 1e-8

@@ -19,6 +19,7 @@ from jaxseat.engine import (
     harmonic_balance,
     shooting,
 )
+from jaxseat.engine._harmonic_balance import masked_orbit
 from jaxseat.engine._hb_linalg import _lu_sign, lu_factor, lu_solve
 
 G = 9.81
@@ -64,17 +65,17 @@ def test_truncated_orbit_is_flagged_and_the_independent_sweep_refines_it():
     hb = HarmonicBalance(floquet="none")
     one = jax.jit(harmonic_balance, static_argnums=(2, 3))(model, jaxseat.Harmonic(0.5, accel), st, hb)
     assert int(one.status) == Status.HB_UNVERIFIED and bool(one.converged)
-    assert float(one.period_defect) > hb.defect_tol
-    assert not bool(one.to_steady_state().converged)
+    assert float(one.stats["period_defect"]) > hb.defect_tol
+    assert not bool(masked_orbit(one).converged)
     freqs = jnp.asarray([0.5, 3.0, 5.0])
     out = jax.jit(lambda: jaxseat.sweep(model, accel, freqs, st, "independent", solver=hb))()
     tight = jaxseat.SteadyStateSettings(harmonics=2, rtol=1e-12, atol=1e-14)
     ref = jax.jit(jax.vmap(lambda f: shooting(model, jaxseat.Harmonic(f, accel), settings=tight)))(freqs)
     assert np.asarray(out.status).tolist() == [[Status.OK] * 3]
-    assert np.asarray(out.harmonics_used).tolist() == [[16, 16, 8]]
+    assert np.asarray(out.stats["harmonics_used"]).tolist() == [[16, 16, 8]]
     a, b = np.abs(np.asarray(out.coeffs[0, :, 0, 1])), np.abs(np.asarray(ref.coeffs[:, 0, 1]))
     assert np.max(np.abs(a - b) / b) < 1e-5, a / b - 1
-    assert float(np.max(out.period_defect)) < hb.defect_tol
+    assert float(np.max(out.stats["period_defect"])) < hb.defect_tol
 
 
 def test_neighbour_starts_pick_the_nearest_converged_frequency_of_the_row():
@@ -146,12 +147,14 @@ def test_continuation_grid_equals_one_sweep_per_model():
     st = jaxseat.SteadyStateSettings(harmonics=2)
     hb = HarmonicBalance(harmonics=4, samples=32, floquet="none")
     grid = jax.jit(lambda: jaxseat.sweep_grid(models, levels, freqs, st, "both", solver=hb))()
-    assert set(np.asarray(grid.harmonics_used).ravel()) == {4, 8}  # the 2H stage ran
+    assert set(np.asarray(grid.stats["harmonics_used"]).ravel()) == {4, 8}  # the 2H stage ran
     run = jax.jit(lambda m, a: jaxseat.sweep(jaxseat.FoamBlock(m, 10.0), a, freqs, st, "both", solver=hb))
     for i in range(2):
         one = run(masses[i], levels[i])
         np.testing.assert_array_equal(np.asarray(grid.status[i]), np.asarray(one.status))
-        np.testing.assert_array_equal(np.asarray(grid.harmonics_used[i]), np.asarray(one.harmonics_used))
+        np.testing.assert_array_equal(
+            np.asarray(grid.stats["harmonics_used"][i]), np.asarray(one.stats["harmonics_used"])
+        )
         c = np.nan_to_num(np.asarray(one.coeffs))
         np.testing.assert_allclose(
             np.nan_to_num(np.asarray(grid.coeffs[i])), c, rtol=0, atol=1e-9 * np.abs(c).max()

@@ -113,7 +113,7 @@ def test_seat_lift_off_orbits_converge_and_match_the_transient_method():
         assert int(np.max(np.asarray(o.iterations))) <= 10, h
         assert float(np.min(np.asarray(o.diagnostics[:, 1]))) > 0.05, h  # lift-off on the orbit
         out[h] = o
-    assert float(np.max(np.asarray(out[16].period_defect))) < 1e-3
+    assert float(np.max(np.asarray(out[16].stats["period_defect"]))) < 1e-3
     st_ref = jaxseat.SteadyStateSettings(harmonics=1, rtol=1e-10, atol=1e-12, tol=1e-6, max_windows=64)
     ref = jax.jit(
         jax.vmap(lambda f, y0: steady_state(model, jaxseat.Harmonic(f, accel), y0, st_ref, continuing=True))

@@ -84,5 +84,5 @@ def test_queued_first_pass_gives_the_grid_of_the_batched_one(monkeypatch):
     status = np.asarray(queued.status).reshape(3, 5)
     assert status.tolist() == np.asarray(plain.status).reshape(3, 5).tolist()
     assert (status[2] == Status.NONFINITE).all() and (status[:2] == Status.OK).sum() >= 5
-    assert np.asarray(queued.windows).tolist() == np.asarray(plain.windows).tolist()
+    assert np.asarray(queued.iterations).tolist() == np.asarray(plain.iterations).tolist()
     np.testing.assert_allclose(np.asarray(queued.coeffs), np.asarray(plain.coeffs), rtol=1e-10, atol=1e-14)

@@ -27,9 +27,9 @@ def test_shooting_matches_long_transient_with_creep():
     ref = jax.jit(lambda: jaxseat.steady_state(model, drive, settings=ref_settings))()
     a, b = np.abs(np.asarray(orbit.coeffs[0, 1:])), np.abs(np.asarray(ref.coeffs[0, 1:]))
     assert np.max(np.abs(a - b)) / b[0] < 1e-6
-    assert bool(orbit.converged) and bool(orbit.stable) and int(orbit.iterations) <= 8
+    assert bool(orbit.converged) and bool(orbit.stats["stable"]) and int(orbit.iterations) <= 8
     # The creep mode gives a multiplier just inside the unit circle.
-    assert 0.9 < float(orbit.floquet_max) < 1.0
+    assert 0.9 < float(orbit.stats["floquet_max"]) < 1.0
 
 
 def test_floquet_multipliers_of_a_nearly_linear_block():
@@ -38,12 +38,12 @@ def test_floquet_multipliers_of_a_nearly_linear_block():
     model = jaxseat.FoamBlock(m, c)
     drive = jaxseat.Harmonic(jnp.asarray(f), jnp.asarray(1e-5 * 9.81))
     orbit = jax.jit(lambda: shooting(model, drive, settings=jaxseat.SteadyStateSettings(**TIGHT)))()
-    mods = np.sort(np.abs(np.asarray(orbit.multipliers)))
+    mods = np.sort(np.abs(np.asarray(orbit.stats["multipliers"])))
     expected = np.exp(-(c / (2 * m)) / f)
     # The two Prony states are inert (viscoelastic = 0): neutral multipliers, exactly 1.
     np.testing.assert_allclose(mods[:2], expected, rtol=1e-6)
     np.testing.assert_allclose(mods[2:], 1.0, rtol=1e-12)
-    assert bool(orbit.stable) and bool(orbit.converged)
+    assert bool(orbit.stats["stable"]) and bool(orbit.converged)
 
 
 @pytest.mark.slow  # ~27 s CPU on one core; run by .ci/run with the slow tests
@@ -116,8 +116,8 @@ def test_seat_shooting_matches_long_transient_and_baumgarte_multipliers():
     drive = jaxseat.Harmonic(jnp.asarray(f), jnp.asarray(0.02 * 9.81))
     st = jaxseat.SteadyStateSettings(harmonics=3, rtol=1e-10, atol=1e-12)
     orbit = jax.jit(lambda: shooting(model, drive, settings=st))()
-    assert bool(orbit.converged) and bool(orbit.stable)
-    mult = np.asarray(orbit.multipliers)
+    assert bool(orbit.converged) and bool(orbit.stats["stable"])
+    mult = np.asarray(orbit.stats["multipliers"])
     root = np.sqrt(a * a - b * b)
     for lam in (-a + root, -a - root):
         expected = np.exp(lam / f)
@@ -146,7 +146,7 @@ def test_shooting_sweeps_jump_where_transient_sweeps_do():
     sh = jax.jit(lambda: jaxseat.sweep(model, accel, freqs, st, "both", solver=jaxseat.Shooting()))()
     tr = jax.jit(lambda: jaxseat.sweep(model, accel, freqs, st, "both"))()
     a, b = np.abs(np.asarray(sh.coeffs[:, :, 0, 1])), np.abs(np.asarray(tr.coeffs[:, :, 0, 1]))
-    assert bool(sh.converged.all()) and bool((np.asarray(sh.floquet_max) <= 1 + 1e-9).all())
+    assert bool(sh.converged.all()) and bool((np.asarray(sh.stats["floquet_max"]) <= 1 + 1e-9).all())
     assert np.max(np.abs(a - b) / b) < 1e-4
     # The two directions differ inside the hysteresis range (3.1–3.25 Hz), so the test has teeth.
     assert np.max(np.abs(a[0] - a[1]) / a[0]) > 0.1

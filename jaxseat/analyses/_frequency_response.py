@@ -55,6 +55,12 @@ HB_VARIABLES = {
 }
 
 
+def point_stats(solver: SteadyStateSolver) -> tuple[str, ...]:
+    """The per-point numbers of ``solver``'s ``Solution.stats`` that a frequency response stores
+    (``floquet_max`` and the harmonic-balance variables that it fills)."""
+    return tuple(k for k in ("floquet_max", *HB_VARIABLES) if k in solver.stats)
+
+
 @dataclass
 class SweepKernel:
     """One chunk of frequency sweeps (``jaxseat.engine.sweep_grid``)."""
@@ -77,7 +83,7 @@ class SweepKernel:
             "coeffs_re": (*df, "output", "harmonic0"),
             "coeffs_im": (*df, "output", "harmonic0"),
             "diagnostics": (*df, "diagnostic"),
-            **{k: df for k in ("converged", "status", "windows", "steps", *self.solver.stats)},
+            **{k: df for k in ("converged", "status", "windows", "steps", *point_stats(self.solver))},
         }
 
     def solve(self, models, accels, progress) -> dict[str, np.ndarray]:
@@ -98,12 +104,12 @@ class SweepKernel:
             "converged": np.asarray(res.converged),
             "status": np.asarray(res.status).astype(np.int32),
             "diagnostics": np.asarray(res.diagnostics, dtype=float),
-            "windows": np.asarray(res.windows).astype(np.int32),
+            "windows": np.asarray(res.iterations).astype(np.int32),
             "steps": np.asarray(res.steps).astype(np.int64),
         }
         if not data["diagnostics"].shape[-1]:  # a model without diagnostics (nothing to store)
             del data["diagnostics"]
-        data |= {k: np.asarray(getattr(res, k), dtype=float) for k in self.solver.stats}
+        data |= {k: np.asarray(res.stats[k], dtype=float) for k in point_stats(self.solver)}
         return data
 
 

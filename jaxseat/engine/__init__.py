@@ -14,7 +14,6 @@ from ._dense import lu_solve as lu_solve
 from ._dense import solve_bordered as solve_bordered
 from ._dense import solve_small as solve_small
 from ._dense import solve_spd as solve_spd
-from ._harmonic_balance import HarmonicBalanceOrbit as HarmonicBalanceOrbit
 from ._harmonic_balance import harmonic_balance as harmonic_balance
 from ._hb_continuation import hb_continuation as hb_continuation
 from ._hb_form import BalanceForm as BalanceForm
@@ -34,16 +33,15 @@ from ._results import Status as Status
 from ._results import flag_meanings as flag_meanings
 from ._shard import grid_sharding as grid_sharding
 from ._shard import shard_leading as shard_leading
-from ._shooting import PeriodicOrbit as PeriodicOrbit
 from ._shooting import shooting as shooting
 from ._signal import SampledSignal as SampledSignal
+from ._solution import Solution as Solution
 from ._solvers import DIRECTIONS as DIRECTIONS
 from ._solvers import Shooting as Shooting
 from ._solvers import SteadyStateSolver as SteadyStateSolver
 from ._solvers import Transient as Transient
 from ._solvers import direction_labels as direction_labels
 from ._steady_state import STATUS_MEANINGS as STATUS_MEANINGS
-from ._steady_state import SteadyState as SteadyState
 from ._steady_state import SteadyStateSettings as SteadyStateSettings
 from ._steady_state import harmonic_coefficients as harmonic_coefficients
 from ._steady_state import integrate as integrate

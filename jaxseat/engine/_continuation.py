@@ -90,7 +90,7 @@ class Branch(eqx.Module):
         multipliers: Floquet multipliers (P, n); floquet_max: largest modulus; stable.
         newton: corrector iterations per point.
         valid: the point exists; n_points: how many do.
-        diagnostics: the model's diagnostics per point (P, n_diag), as in ``SteadyState``.
+        diagnostics: the model's diagnostics per point (P, n_diag), as in ``Solution``.
         status: Status.OK, or the code of the failure that ended the branch early
             (Status.STEP_COLLAPSE: no step was accepted down to ds_min).
         reached_end: the branch left the frequency range at its far end.

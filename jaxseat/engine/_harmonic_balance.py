@@ -37,7 +37,7 @@ import dataclasses
 import equinox as eqx
 import jax
 import jax.numpy as jnp
-from jaxtyping import Array, ArrayLike, Bool, Complex, Float, Int
+from jaxtyping import Array, ArrayLike, Float, Int
 
 from ._fields import at_least, check_settings, setting
 from ._hb_form import balance_problem, physical_state
@@ -46,8 +46,8 @@ from ._model import Harmonic, SteadyStateModel, field, field_jacobian
 from ._model import outputs as model_outputs
 from ._results import Status
 from ._shooting import monodromy
+from ._solution import Solution, failed_as_nan
 from ._steady_state import (
-    SteadyState,
     SteadyStateSettings,
     harmonic_coefficients,
     integrate,
@@ -107,60 +107,9 @@ def check_harmonics(settings: SteadyStateSettings, hb: BalanceSettings) -> None:
         )
 
 
-class HarmonicBalanceOrbit(eqx.Module):
-    """A periodic orbit found by harmonic balance.
-
-    Attributes:
-        coeffs: complex harmonic coefficients of the model outputs (n_out, H_out+1), the layout
-            of ``SteadyState``.
-        state_coeffs: real Fourier coefficients (2H+1, n) of the balance's variables (the state,
-            less the model's ``rate_offset``): mean, cos 1..H, sin 1..H in phase time ωt (a warm
-            start for the next frequency).
-        y0: the orbit's state at excitation phase 0.
-        hb_residual: relative residual of the balance (see module docstring).
-        top_harmonic: |harmonic H| / |orbit| of the state, largest over states: a truncation gauge.
-        harmonics_used: H.
-        iterations: Newton iterations (all attempts); converged: the test of ``hb.tol``.
-        status: Status.OK, Status.HB_NOT_CONVERGED or Status.NONFINITE.
-        period_defect: max over states of |Φ_T(y₀) − y₀| / (range of the state on the orbit +
-            atol), NaN without ``verify``; steps: integrator steps spent on it and on Floquet.
-        multipliers, floquet_max, stable: Floquet multipliers, the largest modulus and whether it is
-            ≤ 1 + 1e-9 (NaN / False with floquet = "none").
-        diagnostics: the model's diagnostics over the orbit's samples, as in SteadyState.
-    """
-
-    coeffs: Complex[Array, "n_out H1"]
-    state_coeffs: Float[Array, "M n"]
-    y0: Float[Array, " n"]
-    hb_residual: Float[Array, ""]
-    top_harmonic: Float[Array, ""]
-    harmonics_used: Int[Array, ""]
-    iterations: Int[Array, ""]
-    converged: Bool[Array, ""]
-    status: Int[Array, ""]
-    period_defect: Float[Array, ""]
-    steps: Int[Array, ""]
-    multipliers: Complex[Array, " n"]
-    floquet_max: Float[Array, ""]
-    stable: Bool[Array, ""]
-    diagnostics: Float[Array, " n_diag"]
-
-    def to_steady_state(self) -> SteadyState:
-        """The engine's SteadyState (``windows`` = Newton iterations, ``y_end`` = y₀)."""
-        ok = self.status == Status.OK
-        return SteadyState(
-            coeffs=jnp.where(ok, self.coeffs, jnp.nan),
-            converged=self.converged & ok,
-            status=self.status,
-            y_end=jnp.where(ok, self.y0, jnp.nan),
-            windows=self.iterations,
-            steps=self.steps,
-            diagnostics=jnp.where(ok, self.diagnostics, jnp.nan),
-            floquet_max=jnp.where(ok, self.floquet_max, jnp.nan),
-            hb_residual=self.hb_residual,
-            period_defect=self.period_defect,
-            harmonics_used=self.harmonics_used,
-        )
+def masked_orbit(orbit: Solution) -> Solution:
+    """A ``harmonic_balance`` orbit as the solver returns it: NaN where the status is not OK."""
+    return failed_as_nan(orbit, orbit.status == Status.OK)
 
 
 def equilibrium_coeffs(y_eq: Float[Array, " n"], harmonics: int) -> Float[Array, "M n"]:
@@ -354,7 +303,7 @@ def harmonic_balance(
     start: Float[Array, "M n"] | None = None,
     iterations: Int[ArrayLike, ""] | None = None,
     attempts: Int[ArrayLike, ""] | None = None,
-) -> HarmonicBalanceOrbit:
+) -> Solution:
     """Periodic orbit of ``model`` under ``drive`` by harmonic balance (pure JAX, vmappable).
 
     Args:
@@ -371,6 +320,22 @@ def harmonic_balance(
             and full re-solves).
         attempts: attempts of the retry schedule (start, equilibrium, homotopy levels) at
             most, in place of the whole schedule; traced, as ``iterations``.
+
+    Returns a ``Solution`` (``y0`` the orbit's state at excitation phase 0, ``iterations`` the
+    Newton iterations of all attempts, ``converged`` the test of ``hb.tol``, ``status``
+    Status.OK, HB_NOT_CONVERGED, HB_UNVERIFIED or NONFINITE, ``steps`` the integrator steps of
+    the verification / Floquet period, ``diagnostics`` over the orbit's samples) with ``stats``:
+
+    - ``state_coeffs``: real Fourier coefficients (2H+1, n) of the balance's variables (the
+      state less the model's ``rate_offset``): mean, cos 1..H, sin 1..H in phase time ωt (a warm
+      start for the next frequency);
+    - ``hb_residual``: relative residual of the balance (module docstring);
+    - ``top_harmonic``: |harmonic H| / |orbit| of the state, largest over states (truncation);
+    - ``harmonics_used``: H;
+    - ``period_defect``: max over states of |Φ_T(y₀) − y₀| / (range of the state on the orbit +
+      atol), NaN without ``hb.verify``;
+    - ``multipliers``, ``floquet_max``, ``stable``: Floquet multipliers (n,), the largest modulus
+      and whether it is ≤ 1 + 1e-9 (NaN / False with ``floquet = "none"``).
 
     Differentiable in the model and drive (implicit function theorem, module docstring).
     """
@@ -443,20 +408,22 @@ def harmonic_balance(
     status = jnp.where(verified, Status.OK, Status.HB_UNVERIFIED)
     status = jnp.where(~finite, Status.NONFINITE, jnp.where(~res["done"], Status.HB_NOT_CONVERGED, status))
     fmax = jnp.max(jnp.abs(mult))
-    return HarmonicBalanceOrbit(
+    return Solution(
         coeffs=coeffs,
-        state_coeffs=y_coeffs,
         y0=physical_state(model, ys[0], aux),
-        hb_residual=res["r"],
-        top_harmonic=top,
-        harmonics_used=jnp.asarray(hb.harmonics, jnp.int32),
-        iterations=res["i"],
-        converged=converged,
         status=status.astype(jnp.int32),
-        period_defect=defect,
+        converged=converged,
+        iterations=res["i"],
         steps=steps,
-        multipliers=mult,
-        floquet_max=fmax,
-        stable=fmax <= 1.0 + 1e-9,
         diagnostics=diag,
+        stats=dict(
+            state_coeffs=y_coeffs,
+            hb_residual=res["r"],
+            top_harmonic=top,
+            harmonics_used=jnp.asarray(hb.harmonics, jnp.int32),
+            period_defect=defect,
+            multipliers=mult,
+            floquet_max=fmax,
+            stable=fmax <= 1.0 + 1e-9,
+        ),
     )

@@ -79,7 +79,7 @@ def hb_continuation(
     tol = max(hb.tol, 100 * float(jnp.finfo(dt).eps))
 
     first = harmonic_balance(model, Harmonic(jnp.asarray(f_start, dt), accel), settings, hb, aux=aux)
-    y_first = first.state_coeffs
+    y_first = first.stats["state_coeffs"]
 
     def linearize(y, f):
         """(R, factorization of J, R_f) at (Y, f)."""

@@ -9,12 +9,12 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from ._harmonic_balance import BalanceSettings, harmonic_balance
+from ._harmonic_balance import BalanceSettings, harmonic_balance, masked_orbit
 from ._hb_continuation import hb_continuation
 from ._hb_sweep import hb_chain, hb_continuation_grid, hb_independent_grid
 from ._progress import report_step
+from ._solution import Solution
 from ._solvers import SteadyStateSolver, direction_labels
-from ._steady_state import SteadyState
 
 
 class HarmonicBalance(BalanceSettings, SteadyStateSolver):
@@ -54,27 +54,36 @@ class HarmonicBalance(BalanceSettings, SteadyStateSolver):
     """
 
     name: ClassVar[str] = "harmonic_balance"
-    stats: ClassVar[tuple[str, ...]] = ("floquet_max", "hb_residual", "period_defect", "harmonics_used")
+    stats: ClassVar[tuple[str, ...]] = (
+        "state_coeffs",
+        "hb_residual",
+        "top_harmonic",
+        "harmonics_used",
+        "period_defect",
+        "multipliers",
+        "floquet_max",
+        "stable",
+    )
 
-    def point(self, model, drive, y0, settings, aux, continuing=False) -> SteadyState:
+    def point(self, model, drive, y0, settings, aux, continuing=False) -> Solution:
         """``harmonic_balance`` from the static equilibrium (``y0`` and ``continuing`` are not
         used: the balance starts from the linear response)."""
         del y0, continuing
-        return harmonic_balance(model, drive, settings, self, aux=aux).to_steady_state()
+        return masked_orbit(harmonic_balance(model, drive, settings, self, aux=aux))
 
-    def chain(self, model, accel, freqs, settings, aux, report=None) -> SteadyState:
+    def chain(self, model, accel, freqs, settings, aux, report=None) -> Solution:
         """Over ``freqs`` in order, each orbit started from the last one's coefficients (with
         ``retry``, a failed or unstable start is retried from the equilibrium, then by the
         homotopies)."""
-        return hb_chain(model, accel, freqs, settings, aux, self, report)[0]
+        return hb_chain(model, accel, freqs, settings, aux, self, report)
 
-    def sweep(self, model, accel, freqs, settings, direction, progress=None) -> SteadyState:
+    def sweep(self, model, accel, freqs, settings, direction, progress=None) -> Solution:
         """The batch of one model (``grid``): the same multi-pass solve."""
         one = jax.tree.map(lambda x: x[None] if eqx.is_array(x) else x, model)
         out = self.grid(one, jnp.asarray(accel)[None], freqs, settings, direction, progress)
         return jax.tree.map(lambda x: x[0], out)
 
-    def grid(self, models, accels, freqs, settings, direction, progress=None) -> SteadyState:
+    def grid(self, models, accels, freqs, settings, direction, progress=None) -> Solution:
         """The multi-pass batch (first pass, then the failed points in compacted chunks, at 2H
         with ``refine``), compacted over the whole grid."""
         if direction == "independent":

@@ -35,14 +35,12 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from ._harmonic_balance import BalanceSettings, equilibrium_coeffs, harmonic_balance
+from ._harmonic_balance import BalanceSettings, equilibrium_coeffs, harmonic_balance, masked_orbit
 from ._hb_form import balance_problem
 from ._hb_queue import queued_newton
 from ._model import Harmonic, SteadyStateModel
 from ._results import Status
-from ._steady_state import (
-    SteadyState,
-)
+from ._solution import Solution
 
 
 def balance_equilibrium(model: SteadyStateModel, aux) -> jax.Array:
@@ -58,6 +56,13 @@ def pad_harmonics(y: jax.Array, harmonics: int) -> jax.Array:
     return out.at[1 + harmonics : 1 + harmonics + h].set(y[1 + h :])
 
 
+def pad_solutions(sol: Solution, harmonics: int) -> Solution:
+    """A batch of ``Solution``s (one leading lane axis) with ``stats["state_coeffs"]``
+    zero-padded to ``harmonics`` (the same orbits), to share a batch with re-solves at 2H."""
+    padded = jax.vmap(lambda y: pad_harmonics(y, harmonics))(sol.stats["state_coeffs"])
+    return dataclasses.replace(sol, stats=dict(sol.stats, state_coeffs=padded))
+
+
 def second_pass_settings(hb: BalanceSettings) -> BalanceSettings:
     """The settings of the second pass (``hb`` with 2H, 2N if ``hb.refine``)."""
     if not hb.refine:
@@ -65,7 +70,7 @@ def second_pass_settings(hb: BalanceSettings) -> BalanceSettings:
     return dataclasses.replace(hb, harmonics=2 * hb.harmonics, samples=2 * hb.samples)
 
 
-def _better(first: SteadyState, second: SteadyState) -> jax.Array:
+def _better(first: Solution, second: Solution) -> jax.Array:
     """Per point: keep the second-pass result (unless it lost a converged first result)."""
     return _converged(second.status) | ~_converged(first.status)
 
@@ -77,20 +82,20 @@ def _converged(status: jax.Array) -> jax.Array:
 
 def redo_points(solve_one, args, starts, first, redo, chunk: int, phases=(True, False)):
     """Re-solve the lanes where ``redo(result)`` holds, in compacted chunks of ``chunk`` lanes, once
-    per phase (module docstring): ``solve_one(*lane_args, start, quick)`` → (SteadyState, extra)
-    with ``quick`` a traced bool (``phases``: quick first, then the full retries where that
-    failed; the solve is traced once for all phases), ``first`` the same pair for every lane
-    (``extra`` e.g. the state coefficients, or None), ``args`` arrays with a leading lane axis,
-    ``starts`` each lane's start coefficients. Unconverged lanes go first, so the slow ones
+    per phase (module docstring): ``solve_one(*lane_args, start, quick)`` → Solution with
+    ``quick`` a traced bool (``phases``: quick first, then the full retries where that failed;
+    the solve is traced once for all phases), ``first`` the Solutions of every lane (their
+    ``state_coeffs`` of the re-solve's shape: ``pad_solutions``), ``args`` arrays with a leading
+    lane axis, ``starts`` each lane's start coefficients. Unconverged lanes go first, so the slow ones
     (homotopies) share chunks and the quick ones (converged at H, refined at 2H) too."""
-    n = jax.tree.leaves(first[0])[0].shape[0]
+    n = first.status.shape[0]
     k = chunk
     quick_of = jnp.asarray(phases)
     pad = jnp.zeros((-n) % k, jnp.int32)
 
     def phase(p, out):
-        mask = redo(out[0])
-        key = jnp.where(mask, jnp.where(_converged(out[0].status), 1, 0), 2)
+        mask = redo(out)
+        key = jnp.where(mask, jnp.where(_converged(out.status), 1, 0), 2)
         order = jnp.concatenate([jnp.argsort(key, stable=True).astype(jnp.int32), pad])
         count = jnp.sum(mask)
 
@@ -100,10 +105,8 @@ def redo_points(solve_one, args, starts, first, redo, chunk: int, phases=(True, 
             sel = order[pos]
             quick = jnp.broadcast_to(quick_of[p], (k,))
             new = jax.vmap(solve_one)(*(a[sel] for a in args), starts[sel], quick)
-            if first[1] is None:
-                new = (new[0], None)
             old = jax.tree.map(lambda x: x[sel], out)
-            use = (pos < count) & _better(old[0], new[0])
+            use = (pos < count) & _better(old, new)
 
             def put(o, nw, ol):
                 m = use.reshape((k,) + (1,) * (nw.ndim - 1))
@@ -160,9 +163,9 @@ def _first_pass_settings(hb: BalanceSettings) -> BalanceSettings:
 
 
 def _stage_solver(settings, hb, refine: bool = True):
-    """solve_one(model, aux, accel, freq, start, quick) → (SteadyState, state coefficients) of a
-    re-solve stage: at 2H and 2N where ``refine`` and ``hb.refine``; with ``quick`` (traced) one
-    attempt of the first pass's iteration limit, else all retries and homotopies."""
+    """solve_one(model, aux, accel, freq, start, quick) → Solution of a re-solve stage: at 2H
+    and 2N where ``refine`` and ``hb.refine``; with ``quick`` (traced) one attempt of the first
+    pass's iteration limit, else all retries and homotopies."""
     hb2 = second_pass_settings(hb) if refine else hb
     it1 = _first_pass_settings(hb2).max_iterations
 
@@ -180,7 +183,7 @@ def _stage_solver(settings, hb, refine: bool = True):
             iterations=jnp.where(quick, it1, hb2.max_iterations),
             attempts=jnp.where(quick, 1, 1 << 20),  # 1, or the whole schedule
         )
-        return o.to_steady_state(), o.state_coeffs
+        return masked_orbit(o)
 
     return one
 
@@ -222,8 +225,8 @@ def _stage_lanes(n: int) -> int:
 
 
 def _first_pass(models, auxes, accels, freqs, settings, hb1: BalanceSettings):
-    """Every point of the grid from the equilibrium with the first pass's settings: (SteadyState,
-    state coefficients), leading dims (row, freq). On one CPU device with more points than a
+    """Every point of the grid from the equilibrium with the first pass's settings: Solutions,
+    leading dims (row, freq). On one CPU device with more points than a
     cache batch, Newton runs as a work queue (``queued_newton``)
     for all but the last iteration, and the solve from its iterates (``max_iterations`` 1)
     takes that iteration and everything after it: the same iterates, so the same results, as
@@ -243,18 +246,20 @@ def _first_pass(models, auxes, accels, freqs, settings, hb1: BalanceSettings):
     def row(model, aux, accel, starts_row):
         def point(f, y_s):
             o = harmonic_balance(model, Harmonic(f, accel), settings, hb1, aux=aux, start=y_s)
-            return o.to_steady_state(), o.state_coeffs
+            return masked_orbit(o)
 
         return jax.vmap(point)(freqs, starts_row)
 
-    first, coeffs = _map_rows(row, (forms, auxes, accels, starts), b, nf)
+    first = _map_rows(row, (forms, auxes, accels, starts), b, nf)
     if queue:
         # The solve replaces a non-finite start by the equilibrium: keep the queue's verdict.
         lost = ~jnp.all(jnp.isfinite(starts), axis=(-2, -1))
         status = jnp.where(lost, Status.NONFINITE, first.status)
-        windows = first.windows + its.reshape(b, nf)
-        first = dataclasses.replace(first, windows=windows, status=status, converged=first.converged & ~lost)
-    return first, coeffs
+        iterations = first.iterations + its.reshape(b, nf)
+        first = dataclasses.replace(
+            first, iterations=iterations, status=status, converged=first.converged & ~lost
+        )
+    return first
 
 
 def hb_independent_grid(models, accels, freqs, settings, hb: BalanceSettings):
@@ -265,13 +270,13 @@ def hb_independent_grid(models, accels, freqs, settings, hb: BalanceSettings):
 
     b, nf = accels.shape[0], freqs.shape[0]
     auxes = jax.vmap(lambda m: m.prepare())(models)  # once per model, not per re-solved lane
-    first, coeffs = _first_pass(models, auxes, accels, freqs, settings, hb1)
-    starts = neighbour_starts(coeffs, first.status, freqs)
+    first = _first_pass(models, auxes, accels, freqs, settings, hb1)
+    starts = neighbour_starts(first.stats["state_coeffs"], first.status, freqs)
 
     def flat(x):
         return x.reshape((b * nf,) + x.shape[2:])
 
-    first, coeffs, starts = jax.tree.map(flat, (first, coeffs, starts))
+    first, starts = jax.tree.map(flat, (first, starts))
 
     def lane(solver):
         return _lane_solver(solver, models, auxes, accels, nf)
@@ -281,13 +286,15 @@ def hb_independent_grid(models, accels, freqs, settings, hb: BalanceSettings):
     # Stage 1, at H: the unconverged points from their nearest converged neighbour, quickly, then
     # what still fails with all retries.
     stage1 = lane(_stage_solver(settings, hb, refine=False))
-    out, coeffs = redo_points(stage1, args, starts, (first, coeffs), lambda o: ~_converged(o.status), lanes)
+    out = redo_points(stage1, args, starts, first, lambda o: ~_converged(o.status), lanes)
     if hb.refine:
         # Stage 2, at 2H: whatever is not trusted from its own coefficients (those of stage 1),
         # quickly, then with all retries (some orbits need 2H to converge at all, not only to
         # pass the period check).
         stage2 = lane(_stage_solver(settings, hb))
-        out, _ = redo_points(stage2, args, coeffs, (out, None), lambda o: o.status != Status.OK, lanes)
+        coeffs = out.stats["state_coeffs"]
+        out = pad_solutions(out, second_pass_settings(hb).harmonics)
+        out = redo_points(stage2, args, coeffs, out, lambda o: o.status != Status.OK, lanes)
     return jax.tree.map(lambda x: x.reshape((b, 1, nf) + x.shape[1:]), out)
 
 
@@ -297,7 +304,7 @@ def hb_chain(model, accel, freqs, settings, aux, hb: BalanceSettings, report=Non
     equilibrium). With ``hb.retry`` a start that fails or lands on a saddle (past a fold) is
     retried from the equilibrium and then by the homotopies, which land on a stable orbit as the
     physical sweep does. ``report(i)``, if given, is called inside the trace at step i. Returns
-    (stacked SteadyStates, stacked state coefficients)."""
+    the stacked Solutions."""
     y_const = equilibrium_coeffs(balance_equilibrium(model, aux), hb.harmonics)
 
     def step(y_start, xs):
@@ -305,14 +312,14 @@ def hb_chain(model, accel, freqs, settings, aux, hb: BalanceSettings, report=Non
         if report is not None:
             report(i)
         orbit = harmonic_balance(model, Harmonic(f, accel), settings, hb, aux=aux, start=y_start)
-        nxt = jnp.where(orbit.converged, orbit.state_coeffs, y_const)
-        return nxt, (orbit.to_steady_state(), orbit.state_coeffs)
+        nxt = jnp.where(orbit.converged, orbit.stats["state_coeffs"], y_const)
+        return nxt, masked_orbit(orbit)
 
     _, out = jax.lax.scan(step, y_const, (freqs, jnp.arange(freqs.shape[0])))
     return out
 
 
-def hb_continuation_grid(models, accels, freqs, settings, labels, hb, report=None) -> SteadyState:
+def hb_continuation_grid(models, accels, freqs, settings, labels, hb, report=None) -> Solution:
     """Up/down sweeps (``labels``, e.g. ("up", "down")) over a batch of models and levels: the
     chains (``hb_chain``) vmapped over the batch and the directions, then the points not
     trusted re-solved quickly at 2H (``hb.refine``): those that failed their period check from
@@ -333,7 +340,7 @@ def hb_continuation_grid(models, accels, freqs, settings, labels, hb, report=Non
         x = x.reshape((b, nd) + x.shape[1:])
         return jnp.stack([x[:, i, ::-1] if flip[i] else x[:, i] for i in range(nd)], 1)
 
-    out, coeffs = jax.tree.map(in_freq_order, jax.vmap(chain)(jnp.arange(b * nd)))
+    out = jax.tree.map(in_freq_order, jax.vmap(chain)(jnp.arange(b * nd)))
     if not hb.refine:
         return out
     per = nd * nf
@@ -343,15 +350,16 @@ def hb_continuation_grid(models, accels, freqs, settings, labels, hb, report=Non
 
     # A point that failed in its chain (e.g. at a resonance where the softening response folds)
     # starts from its nearest converged neighbour, a converged one from its own orbit; quickly.
+    coeffs = out.stats["state_coeffs"]
     starts = neighbour_starts(
         coeffs.reshape((b * nd, nf) + coeffs.shape[3:]), out.status.reshape(b * nd, nf), freqs
     ).reshape((b * per,) + coeffs.shape[3:])
-    out = jax.tree.map(flat, out)
-    out, _ = redo_points(
+    out = pad_solutions(jax.tree.map(flat, out), second_pass_settings(hb).harmonics)
+    out = redo_points(
         _lane_solver(_stage_solver(settings, hb), models, auxes, accels, per),
         (jnp.arange(b * per), jnp.tile(freqs, b * nd)),
         starts,
-        (out, None),
+        out,
         lambda o: o.status != Status.OK,
         _stage_lanes(b * per),
         phases=(True,),  # quick only: the chains had their retries (full ones cost 26 s, gained 0)

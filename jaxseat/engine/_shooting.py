@@ -33,60 +33,21 @@ from __future__ import annotations
 import dataclasses
 import functools
 
-import equinox as eqx
 import jax
 import jax.numpy as jnp
-from jaxtyping import Array, Bool, Complex, Float, Int
+from jaxtyping import Array, Float
 
 from ._mode_guard import reverse_mode_error
 from ._model import Harmonic, SteadyStateModel
 from ._model import outputs as model_outputs
 from ._results import Status
+from ._solution import Solution, failed_as_nan
 from ._steady_state import (
-    SteadyState,
     SteadyStateSettings,
     check_slot,
     harmonic_coefficients,
     integrate,
 )
-
-
-class PeriodicOrbit(eqx.Module):
-    """A periodic orbit found by shooting.
-
-    Attributes:
-        coeffs: complex harmonic coefficients (n_out, H+1) from one period of the orbit.
-        y0: state on the orbit at excitation phase 0.
-        diagnostics: the model's diagnostics over the sampled period (``model.diagnostics``).
-        residual: |Φ_T(y₀) − y₀| (state units) at the end.
-        iterations: Newton iterations taken.
-        converged: residual ≤ tol·(1 + |y₀|).
-        multipliers: Floquet multipliers (eigenvalues of the monodromy matrix).
-        floquet_max: largest multiplier modulus; stable: no multiplier outside the unit circle
-            (floquet_max ≤ 1 + 1e-9: neutral multipliers of inert states count as stable).
-        status: ``Status`` code of the last solve.
-        steps: solver steps (accepted + rejected) of all solves: warm-up, one period per
-            iteration (with "newton" each carries n tangent directions for the monodromy; with
-            "broyden" only the first does), the final monodromy, the implicit-function step and
-            the sampled period.
-        tangent_steps: the part of ``steps`` whose solves carry the n monodromy tangents
-            (RHS work ≈ stages × (steps + n·tangent_steps)).
-        monodromy: ∂Φ_T/∂y₀ at the converged orbit (no parameter tangents).
-    """
-
-    coeffs: Complex[Array, "n_out H1"]
-    y0: Float[Array, " n"]
-    diagnostics: Float[Array, " n_diag"]
-    residual: Float[Array, ""]
-    iterations: Int[Array, ""]
-    converged: Bool[Array, ""]
-    multipliers: Complex[Array, " n"]
-    floquet_max: Float[Array, ""]
-    stable: Bool[Array, ""]
-    status: Int[Array, ""]
-    steps: Int[Array, ""]
-    tangent_steps: Int[Array, ""]
-    monodromy: Float[Array, "n n"]
 
 
 def sample_orbit(model: SteadyStateModel, drive: Harmonic, y0, settings: SteadyStateSettings, aux):
@@ -166,7 +127,7 @@ def shooting(
     update: str = "broyden",
     monodromy0: Float[Array, "n n"] | None = None,
     retry_cycles: int = 0,
-) -> PeriodicOrbit:
+) -> Solution:
     """Periodic orbit of ``model`` under ``drive`` by Newton shooting (pure JAX, vmappable).
 
     Args:
@@ -182,6 +143,19 @@ def shooting(
         retry_cycles: if > 0 and the result did not converge or is unstable, start once more
             from ``y0`` after this many periods of transient (with a fresh monodromy): a sweep
             that passes a fold then lands on the stable branch, as the physical sweep does.
+
+    Returns a ``Solution`` (``y0`` the orbit's state at phase 0, ``iterations`` the Newton
+    iterations, ``converged`` residual ≤ 10·tol·(1 + |y₀|), ``steps`` those of all solves: warm-up,
+    one period per iteration, the final monodromy, the implicit-function step and the sampled
+    period) with ``stats``:
+
+    - ``residual``: |Φ_T(y₀) − y₀| (state units) at the end;
+    - ``multipliers``: Floquet multipliers (eigenvalues of the monodromy matrix), (n,);
+    - ``floquet_max``: their largest modulus; ``stable``: floquet_max ≤ 1 + 1e-9 (neutral
+      multipliers of inert states count as stable);
+    - ``tangent_steps``: the part of ``steps`` whose solves carry the n monodromy tangents
+      (RHS work ≈ stages × (steps + n·tangent_steps));
+    - ``monodromy``: ∂Φ_T/∂y₀ at the converged orbit (n, n), no parameter tangents.
 
     Differentiable in the model's parameters by the implicit function theorem (module docstring):
     forward mode (``jax.jacfwd``) with the default ``adjoint="forward"``, reverse mode
@@ -332,38 +306,30 @@ def shooting(
     residual = jax.lax.stop_gradient(jnp.linalg.norm(y_end - y_orbit))
     ok = status == Status.OK
     fmax = jnp.max(jnp.abs(mult))
-    orbit = PeriodicOrbit(
+    orbit = Solution(
         coeffs=jnp.where(ok, coeffs, jnp.nan),
         y0=y_orbit,
-        diagnostics=diag,
-        residual=residual,
-        iterations=res["i"],
-        converged=ok & (residual <= 10 * tol * (1.0 + jnp.linalg.norm(y_star))),
-        multipliers=mult,
-        floquet_max=fmax,
-        stable=fmax <= 1.0 + 1e-9,
         status=status,
+        converged=ok & (residual <= 10 * tol * (1.0 + jnp.linalg.norm(y_star))),
+        iterations=res["i"],
         steps=res["steps"] + steps_p + steps_o,
-        tangent_steps=res["tangent"],
-        monodromy=mono,
+        diagnostics=diag,
+        stats=dict(
+            residual=residual,
+            multipliers=mult,
+            floquet_max=fmax,
+            stable=fmax <= 1.0 + 1e-9,
+            tangent_steps=res["tangent"],
+            monodromy=mono,
+        ),
     )
     if settings.adjoint == "forward":
         orbit = reverse_mode_error(orbit, REVERSE_SHOOTING)
     return orbit
 
 
-def orbit_steady_state(orbit: PeriodicOrbit) -> SteadyState:
-    """A ``PeriodicOrbit`` in the engine's ``SteadyState`` layout (``windows`` = Newton
-    iterations, ``steps`` = solver steps of every solve, ``y_end`` = the orbit's phase-0 state)."""
+def masked_orbit(orbit: Solution) -> Solution:
+    """A ``shooting`` orbit as the solver returns it: NaN where the status is not OK or the
+    orbit is not finite (that status raised to at least Status.NONFINITE)."""
     ok = (orbit.status == Status.OK) & jnp.all(jnp.isfinite(orbit.y0))
-    nan = jnp.asarray(jnp.nan, orbit.y0.dtype)
-    return SteadyState(
-        coeffs=jnp.where(ok, orbit.coeffs, jnp.nan),
-        converged=orbit.converged & ok,
-        status=jnp.where(ok, orbit.status, jnp.maximum(orbit.status, Status.NONFINITE)),
-        y_end=jnp.where(ok, orbit.y0, jnp.nan),
-        windows=orbit.iterations,
-        steps=orbit.steps,
-        diagnostics=jnp.where(ok, orbit.diagnostics, nan),
-        floquet_max=jnp.where(ok, orbit.floquet_max, nan),
-    )
+    return failed_as_nan(orbit, ok, jnp.where(ok, orbit.status, jnp.maximum(orbit.status, Status.NONFINITE)))

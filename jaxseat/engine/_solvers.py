@@ -27,8 +27,9 @@ from ._fields import check_settings, one_of, positive, setting
 from ._model import Harmonic, SteadyStateModel
 from ._progress import report_step
 from ._results import Status
-from ._shooting import orbit_steady_state, shooting
-from ._steady_state import SteadyState, SteadyStateSettings, transient_steady_state
+from ._shooting import masked_orbit, shooting
+from ._solution import Solution
+from ._steady_state import SteadyStateSettings, transient_steady_state
 
 DIRECTIONS = ("independent", "up", "down", "both")
 
@@ -45,8 +46,8 @@ class SteadyStateSolver(eqx.Module):
 
     Class attributes:
         name: the solver's name in configs and datasets (``sweep.method``).
-        stats: the ``SteadyState`` fields this solver fills beyond the shared ones (the others
-            stay NaN): e.g. ``floquet_max`` for the periodic-orbit solvers.
+        stats: the keys of its ``Solution.stats`` (the method's own numbers beyond the shared
+            fields): e.g. ``floquet_max`` for the periodic-orbit solvers.
     """
 
     name: ClassVar[str] = ""
@@ -60,15 +61,15 @@ class SteadyStateSolver(eqx.Module):
         settings: SteadyStateSettings,
         aux,
         continuing=False,
-    ) -> SteadyState:
+    ) -> Solution:
         """One steady state from ``y0`` (None: the static equilibrium); ``continuing``: ``y0`` is the
         previous point of a sweep (a shorter transient where the solver has one)."""
         raise NotImplementedError
 
-    def chain(self, model, accel, freqs, settings, aux, report=None) -> SteadyState:
+    def chain(self, model, accel, freqs, settings, aux, report=None) -> Solution:
         """A continuation sweep over ``freqs`` in the given order, each point started from the
         last one's end state (a failed point restarts the next from the equilibrium);
-        ``report(i)`` is called inside the trace at step i. Stacked SteadyStates."""
+        ``report(i)`` is called inside the trace at step i. Stacked Solutions."""
         y_eq = model.initial_state(aux)
 
         def step(y, xs):
@@ -77,7 +78,7 @@ class SteadyStateSolver(eqx.Module):
                 report(i)  # i is not batched, so the host sees one call per frequency step
             ss = self.point(model, Harmonic(f, accel), y, settings, aux, continuing=i > 0)
             # A failed point restarts the next one from equilibrium instead of propagating NaN.
-            return jnp.where(ss.status == Status.OK, ss.y_end, y_eq), ss
+            return jnp.where(ss.status == Status.OK, ss.y0, y_eq), ss
 
         return jax.lax.scan(step, y_eq, (freqs, jnp.arange(freqs.shape[0])))[1]
 
@@ -119,7 +120,7 @@ class Transient(SteadyStateSolver):
 
     name: ClassVar[str] = "transient"
 
-    def point(self, model, drive, y0, settings, aux, continuing=False) -> SteadyState:
+    def point(self, model, drive, y0, settings, aux, continuing=False) -> Solution:
         return transient_steady_state(model, drive, y0, settings, aux, continuing=continuing)
 
 
@@ -141,7 +142,14 @@ class Shooting(SteadyStateSolver):
     """
 
     name: ClassVar[str] = "shooting"
-    stats: ClassVar[tuple[str, ...]] = ("floquet_max",)
+    stats: ClassVar[tuple[str, ...]] = (
+        "residual",
+        "multipliers",
+        "floquet_max",
+        "stable",
+        "tangent_steps",
+        "monodromy",
+    )
     tol: float = setting(1e-10, "relative", "> 0", positive, "period-map residual, relative to 1 + |y0|")
     update: str = setting(
         "broyden",
@@ -172,11 +180,11 @@ class Shooting(SteadyStateSolver):
             **kw,
         )
 
-    def point(self, model, drive, y0, settings, aux, continuing=False) -> SteadyState:
+    def point(self, model, drive, y0, settings, aux, continuing=False) -> Solution:
         del continuing  # no warm-up either way
-        return orbit_steady_state(self._solve(model, drive, y0, settings, aux))
+        return masked_orbit(self._solve(model, drive, y0, settings, aux))
 
-    def chain(self, model, accel, freqs, settings, aux, report=None) -> SteadyState:
+    def chain(self, model, accel, freqs, settings, aux, report=None) -> Solution:
         y_eq = model.initial_state(aux)
         if report is not None:
             report(0)
@@ -190,13 +198,13 @@ class Shooting(SteadyStateSolver):
             orbit = self._solve(model, Harmonic(f, accel), y, settings, aux, monodromy0=mono)
             ok = (orbit.status == Status.OK) & orbit.converged
             # A failed point restarts the next one from equilibrium (with the last good Jacobian).
-            carry = (jnp.where(ok, orbit.y0, y_eq), jnp.where(ok, orbit.monodromy, mono))
-            return carry, orbit_steady_state(orbit)
+            carry = (jnp.where(ok, orbit.y0, y_eq), jnp.where(ok, orbit.stats["monodromy"], mono))
+            return carry, masked_orbit(orbit)
 
         ok0 = (first.status == Status.OK) & first.converged
-        carry0 = (jnp.where(ok0, first.y0, y_eq), first.monodromy)
+        carry0 = (jnp.where(ok0, first.y0, y_eq), first.stats["monodromy"])
         _, rest = jax.lax.scan(step, carry0, (freqs[1:], jnp.arange(1, freqs.shape[0])))
-        head = orbit_steady_state(first)
+        head = masked_orbit(first)
         return jax.tree.map(lambda a, b: jnp.concatenate([a[None], b]), head, rest)
 
     def branch(self, model, accel, f_start, f_end, settings, cont):

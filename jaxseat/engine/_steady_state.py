@@ -16,13 +16,14 @@ import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
-from jaxtyping import Array, Bool, Complex, Float, Int
+from jaxtyping import Array, Float
 
 from ._fields import at_least, check_settings, one_of, positive, setting
 from ._mode_guard import reverse_mode_error
 from ._model import Harmonic, SteadyStateModel, field
 from ._model import outputs as model_outputs
 from ._results import STEADY_STATE_STATUSES, Status
+from ._solution import Solution
 
 # Integer aliases of the status codes of a steady state (``Status`` carries their messages).
 STATUS_MEANINGS = {int(s): s.message for s in STEADY_STATE_STATUSES}
@@ -98,39 +99,6 @@ class SteadyStateSettings(eqx.Module):
             )
         if self.adjoint not in ("forward", "recursive"):
             raise ValueError(f"steady_state.adjoint = {self.adjoint!r}; choose 'forward' or 'recursive'")
-
-
-class SteadyState(eqx.Module):
-    """One periodic steady state.
-
-    Attributes:
-        coeffs: complex harmonic coefficients X_h, shape (n_out, H+1); h = 0 is the mean, and
-            x(t) ≈ X_0 + Σ_h |X_h| cos(h ω t + arg X_h), t = 0 at an upward zero crossing of z̈.
-        converged: two successive windows agreed within ``tol``.
-        status: ``Status`` code; coefficients are NaN where it is non-zero.
-        y_end: state at the end of the last window (a phase-continuous start for the next run).
-        windows: windows integrated.
-        steps: accepted + rejected solver steps in total.
-        diagnostics: the model's diagnostics over the last window (``model.diagnostics``, in the
-            order of ``model.diagnostic_names``; NaN where the status is not ok).
-        floquet_max: largest Floquet multiplier modulus of the orbit (shooting only; NaN for
-            the transient method, which finds only stable orbits).
-        hb_residual, period_defect, harmonics_used: harmonic balance only (NaN, NaN, 0 for the
-            other methods): relative residual of the balance, one-period integration check
-            relative to the orbit's size, and the number of harmonics H of the state.
-    """
-
-    coeffs: Complex[Array, "n_out H1"]
-    converged: Bool[Array, ""]
-    status: Int[Array, ""]
-    y_end: Float[Array, " n"]
-    windows: Int[Array, ""]
-    steps: Int[Array, ""]
-    diagnostics: Float[Array, " n_diag"]
-    floquet_max: Float[Array, ""] = eqx.field(default_factory=lambda: jnp.asarray(jnp.nan))
-    hb_residual: Float[Array, ""] = eqx.field(default_factory=lambda: jnp.asarray(jnp.nan))
-    period_defect: Float[Array, ""] = eqx.field(default_factory=lambda: jnp.asarray(jnp.nan))
-    harmonics_used: Int[Array, ""] = eqx.field(default_factory=lambda: jnp.asarray(0))
 
 
 def _rhs(t, y, args):
@@ -314,12 +282,12 @@ def transient_steady_state(model: SteadyStateModel, drive: Harmonic, y0, setting
     c = jax.lax.while_loop(cond, body, init)
     ok = c["status"] == Status.OK
     coeffs = jnp.where(ok, c["cur"], jnp.nan)
-    out = SteadyState(
+    out = Solution(
         coeffs=coeffs,
-        converged=c["converged"] & ok,
+        y0=jnp.where(ok, c["y"], jnp.nan),
         status=c["status"],
-        y_end=jnp.where(ok, c["y"], jnp.nan),
-        windows=c["j"],
+        converged=c["converged"] & ok,
+        iterations=c["j"],
         steps=c["steps"],
         diagnostics=jnp.where(ok, c["diag"], jnp.nan),
     )

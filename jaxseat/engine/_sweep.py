@@ -17,8 +17,9 @@ from jaxtyping import Array, Float
 from ._hb_solver import HarmonicBalance
 from ._model import Harmonic, SteadyStateModel
 from ._progress import Progress, progress_token
+from ._solution import Solution
 from ._solvers import Shooting, SteadyStateSolver, Transient
-from ._steady_state import SteadyState, SteadyStateSettings, check_slot
+from ._steady_state import SteadyStateSettings, check_slot
 
 # Solver classes by name: what a config's ``sweep.method`` names (the config layer's one table).
 SOLVERS: dict[str, type[SteadyStateSolver]] = {c.name: c for c in (Transient, Shooting, HarmonicBalance)}
@@ -36,6 +37,15 @@ def _solver(solver) -> SteadyStateSolver:
     return solver
 
 
+def _checked(solver: SteadyStateSolver, sol: Solution) -> Solution:
+    """``sol``, after checking (at trace time) that its stats are the ones ``solver.stats`` names."""
+    if set(sol.stats) != set(solver.stats):
+        raise TypeError(
+            f"{type(solver).__name__}.stats = {solver.stats} but its Solution has {tuple(sol.stats)}"
+        )
+    return sol
+
+
 def steady_state(
     model: SteadyStateModel,
     drive: Harmonic,
@@ -45,7 +55,7 @@ def steady_state(
     *,
     continuing=False,
     solver: SteadyStateSolver | None = None,
-) -> SteadyState:
+) -> Solution:
     """One periodic steady state of ``model`` under ``drive`` by ``solver`` (default
     ``Transient()``; or ``Shooting()``, ``HarmonicBalance()``), started from ``y0`` (default the
     static equilibrium; harmonic balance starts from the linear response). ``continuing`` (bool,
@@ -57,7 +67,7 @@ def steady_state(
     settings = SteadyStateSettings() if settings is None else settings
     aux = model.prepare() if aux is None else aux
     solver = _solver(solver)
-    return solver.point(model, drive, y0, settings, aux, continuing=continuing)
+    return _checked(solver, solver.point(model, drive, y0, settings, aux, continuing=continuing))
 
 
 def sweep(
@@ -69,19 +79,19 @@ def sweep(
     *,
     progress: Progress | None = None,
     solver: SteadyStateSolver | None = None,
-) -> SteadyState:
+) -> Solution:
     """Steady states of one model at peak base acceleration ``accel`` (m/s²) over ``freqs`` (Hz).
 
     ``solver``: ``Transient()`` (default), ``Shooting()`` or ``HarmonicBalance()``, each with its
     settings as fields. ``progress`` (a ``Progress``, e.g. ``TqdmProgress``) hears ``step(i)`` as
     continuation step i begins (up/down/both sweeps).
 
-    Returns a ``SteadyState`` whose leaves have leading dims (direction, freq), with the
+    Returns a ``Solution`` whose leaves have leading dims (direction, freq), with the
     frequency axis always in the order of ``freqs`` (down sweeps are flipped back).
     """
     settings = SteadyStateSettings() if settings is None else settings
     solver = _solver(solver)
-    return solver.sweep(model, accel, freqs, settings, direction, progress)
+    return _checked(solver, solver.sweep(model, accel, freqs, settings, direction, progress))
 
 
 def sweep_grid(
@@ -92,7 +102,7 @@ def sweep_grid(
     direction: str,
     progress: Progress | None = None,
     solver: SteadyStateSolver | None = None,
-) -> SteadyState:
+) -> Solution:
     """``sweep`` over a batch of models (leading axis of every array leaf) and levels, compiled.
 
     Every array leaf of ``models`` must carry the batch axis; build a batch by vmapping the
@@ -105,5 +115,5 @@ def sweep_grid(
 
 
 @eqx.filter_jit
-def _sweep_grid(models, accels, freqs, settings, direction, token, solver) -> SteadyState:
-    return solver.grid(models, accels, freqs, settings, direction, token)
+def _sweep_grid(models, accels, freqs, settings, direction, token, solver) -> Solution:
+    return _checked(solver, solver.grid(models, accels, freqs, settings, direction, token))
