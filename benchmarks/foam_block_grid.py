@@ -20,7 +20,7 @@ max, and the points on a different orbit, error > 1e-2).
 
 Also printed: right-hand-side evaluations per steady state (Tsit5 and RK45 make 6 new stage
 evaluations per attempted step, FSAL; shooting additionally pushes n tangent directions through the
-solves counted by ``PeriodicOrbit.tangent_steps``, each direction counted as one RHS evaluation per
+solves counted by ``Solution.stats["tangent_steps"]``, each direction counted as one RHS evaluation per
 stage, see ``shooting_counts.py``; the tangent steps come from a separate, untimed pass), compile time
 (ahead-of-time lower + compile), XLA's memory analysis of the compiled batch and the process
 peak RSS, and the cost for 1, 10, 100, 1000 and 10⁴ points (strided subsets of the grid), plotted
@@ -307,11 +307,11 @@ def main(argv=None) -> int:
     idx_s, sh = outs["shooting"]
     idx_t, tr = outs["transient"]
     ok = sh.status == 0
-    # Untimed counting pass: the same shooting solves, returning PeriodicOrbit.tangent_steps too.
+    # Untimed counting pass: the same shooting solves, returning stats["tangent_steps"] too.
     _, _, counts, _ = run_chunked(count_point(st), subset_args, idx_s, args.chunk, args.order, f_all, 1)
     tangent_steps = counts["tangent_steps"]
     same_steps = int(np.sum(counts["steps"] == sh.steps))
-    per = steps_per_period(*subset_args(idx_s), jnp.asarray(sh.y_end), st)
+    per = steps_per_period(*subset_args(idx_s), jnp.asarray(sh.y0), st)
     rhs_sh, rhs_sh_eq = rhs_evaluations(sh.steps, tangent_steps, n_state)
     rhs_tr = STAGES * tr.steps
     common = np.isin(idx_s, idx_t)
@@ -319,10 +319,10 @@ def main(argv=None) -> int:
         f"\n-- right-hand-side evaluations per steady state (Tsit5: {STAGES} per attempted step; "
         "a tangent direction counts as one RHS evaluation per stage) --\n"
         f"transient: {np.mean(rhs_tr):.0f} (steps {np.mean(tr.steps):.0f}, "
-        f"windows {np.mean(tr.windows):.2f})\n"
+        f"windows {np.mean(tr.iterations):.2f})\n"
         f"shooting primal: {np.mean(rhs_sh[ok]):.0f} (steps {np.mean(sh.steps[ok]):.0f} = "
         f"{np.mean(sh.steps[ok] / per[ok]):.2f} periods of the orbit, {np.mean(per[ok]):.0f} steps per "
-        f"period; iterations {np.mean(sh.windows[ok]):.2f}, max {int(np.max(sh.windows))})\n"
+        f"period; iterations {np.mean(sh.iterations[ok]):.2f}, max {int(np.max(sh.iterations))})\n"
         f"shooting tangent-carrying steps: {np.mean(tangent_steps[ok]):.0f} "
         f"({np.mean(tangent_steps[ok] / per[ok]):.2f} periods) x {n_state} directions\n"
         f"shooting incl. {n_state} tangent directions: {np.mean(rhs_sh_eq[ok]):.0f}\n"

@@ -329,9 +329,9 @@ def main(argv=None) -> int:
     steps = np.asarray(out.steps)  # (case, direction, freq)
     status = np.asarray(out.status)
     conv = np.asarray(out.converged)
-    windows = np.asarray(out.windows)
+    windows = np.asarray(out.iterations)
     amp_jax = np.abs(np.asarray(out.coeffs)[:, :, :, 0, 1])
-    y_end_jax = np.asarray(out.y_end)
+    y_end_jax = np.asarray(out.y0)
     # vmap runs every while-loop until its slowest lane finishes: per sweep position,
     # the batch costs at least the largest lane's step count.
     in_order = np.stack([steps[:, 0, :], steps[:, 1, ::-1]], axis=1).reshape(-1, n_freq)
@@ -351,7 +351,7 @@ def main(argv=None) -> int:
     )
     n_state = y_end_jax.shape[-1]
     if args.method == "shooting":
-        # Untimed counting pass: the same sweeps, returning PeriodicOrbit.tangent_steps too.
+        # Untimed counting pass: the same sweeps, returning stats["tangent_steps"] too.
         count = jax.jit(jax.vmap(lambda m, a: sweep_counts(m, a, freqs, st, "both")))
         counts = jax.block_until_ready(count(models, accels))
         tangent = np.asarray(counts["tangent_steps"])

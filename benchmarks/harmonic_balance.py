@@ -77,7 +77,7 @@ def reasons(out) -> str:
     """Status counts in words, and the harmonics used."""
     s = np.asarray(out.status).ravel()
     parts = [f"{Status(int(c)).message}: {int((s == c).sum())}" for c in np.unique(s)]
-    h = np.asarray(out.harmonics_used).ravel()
+    h = np.asarray(out.stats["harmonics_used"]).ravel()
     hs = ", ".join(f"H={int(v)}: {int((h == v).sum())}" for v in np.unique(h) if v > 0)
     return "; ".join(parts) + (f" [{hs}]" if hs else "")
 
@@ -177,13 +177,13 @@ def foam_block(args):
     st_ref = jaxseat.SteadyStateSettings(harmonics=3, rtol=1e-12, atol=1e-14)
     for name, (out, _) in res.items():
         c = np.asarray(out.coeffs).reshape(n, 1, 4)
-        y0 = np.asarray(out.y_end).reshape(n, -1)
+        y0 = np.asarray(out.y0).reshape(n, -1)
         amps = np.abs(c[:, 0, 1])
         sel = idx[np.isfinite(amps[idx]) & np.all(np.isfinite(y0[idx]), axis=1)]
         err = shooting_errors(model_fn, mm[sel], aa[sel], ff[sel], jnp.asarray(y0[sel]), amps[sel], st_ref)
         print(f"  |X_1| error vs tight shooting, {name}: {summary(err)}")
         if "HB" in name:
-            d, ok = np.asarray(out.period_defect).ravel(), np.asarray(out.converged).ravel()
+            d, ok = np.asarray(out.stats["period_defect"]).ravel(), np.asarray(out.converged).ravel()
             print(
                 f"    period_defect on converged points: median {np.nanmedian(d[ok]):.1e}, "
                 f"max {np.nanmax(d[ok]):.1e}"
@@ -242,7 +242,7 @@ def seat(args):
         f"  HB vs transient |X_1| / each output's largest, both converged ({int(both.sum())}): "
         f"max {np.nanmax(dev[both]):.1e}"
     )
-    d = np.asarray(o_hb.period_defect)[np.asarray(o_hb.converged)]
+    d = np.asarray(o_hb.stats["period_defect"])[np.asarray(o_hb.converged)]
     print(f"  HB period_defect on converged points: median {np.nanmedian(d):.1e}, max {np.nanmax(d):.1e}")
     if args.seat_spots == 0:
         return
@@ -256,7 +256,7 @@ def seat(args):
 
     lv = np.repeat(np.arange(3), spots.size)
     fi = np.tile(spots, 3)
-    y0 = np.asarray(o_hb.y_end)[lv, fi]
+    y0 = np.asarray(o_hb.y0)[lv, fi]
     good = np.all(np.isfinite(y0), axis=1)
     r = jax.jit(jax.vmap(ref))(levels[lv[good]], fs[fi[good]], jnp.asarray(y0[good]))
     a_ref = np.abs(np.asarray(r.coeffs[..., 1]))

@@ -172,7 +172,8 @@ def level_sweeps(st, method):
 
 
 def tangent_steps(model, accels, freqs, st):
-    """Untimed counting pass of the shooting sweeps: PeriodicOrbit.tangent_steps, (level, freq)."""
+    """Untimed counting pass of the shooting sweeps: jaxseat.shooting's stats["tangent_steps"],
+    (level, freq)."""
     counts = jax.jit(jax.vmap(lambda a: sweep_counts(model, a, freqs, st, "up")))(accels)
     return np.asarray(counts["steps"])[:, 0], np.asarray(counts["tangent_steps"])[:, 0]
 
@@ -292,7 +293,7 @@ def main(argv=None) -> int:
         )
         t_best = min(times)
         rate = n_pts / t_best
-        status, conv, windows, steps = out.status, out.converged, out.windows, out.steps
+        status, conv, windows, steps = out.status, out.converged, out.iterations, out.steps
         res[method] = out
         print(f"\n-- jaxseat {method}: {n_lev} levels x {n_freq} frequencies --")
         print(f"compile (AOT lower + compile): {compile_s:.2f} s")
@@ -381,7 +382,7 @@ def main(argv=None) -> int:
             t_all = time.perf_counter()
             for pos, i in enumerate(idx):
                 if pos > 0 and args.scipy_start == "jaxseat":
-                    y_prev = ref.y_end[L, i - 1] if ref.status[L, i - 1] == 0 else np.zeros(ns.n_state)
+                    y_prev = ref.y0[L, i - 1] if ref.status[L, i - 1] == 0 else np.zeros(ns.n_state)
                 w0 = time.perf_counter()
                 r = scipy_steady_state(ns, float(freqs_np[i]), accel_np, y_prev, st, tau, continuing=i > 0)
                 r["time"] = time.perf_counter() - w0
@@ -390,7 +391,7 @@ def main(argv=None) -> int:
                 y_prev = r["y_end"] if r["ok"] else np.zeros(ns.n_state)
                 print(
                     f"  {g} g {freqs_np[i]:6.2f} Hz: {r['time']:6.2f} s, transient {r['transient_periods']} "
-                    f"periods, windows {r['windows']} (jaxseat {ref.windows[L, i]}), steps {r['steps']} "
+                    f"periods, windows {r['windows']} (jaxseat {ref.iterations[L, i]}), steps {r['steps']} "
                     f"(jaxseat {ref.steps[L, i]}), {'converged' if r['converged'] else 'NOT converged'}"
                 )
             t_sp = time.perf_counter() - t_all
@@ -401,7 +402,7 @@ def main(argv=None) -> int:
                 return (transient_periods(f_i, st, tau, i > 0) + windows_i * st.window_cycles) / f_i
 
             sim_sp = sum(sim_seconds(r["i"], r["windows"]) for r in rows)
-            sim_jx = sum(sim_seconds(i, int(ref.windows[L, i])) for i in range(n_freq))
+            sim_jx = sum(sim_seconds(i, int(ref.iterations[L, i])) for i in range(n_freq))
             t_sim_all += t_sp / sim_sp * sim_jx
             t_first = rows[0]["time"] if rows[0]["i"] == 0 else None
             later = [r["time"] for r in rows if r["i"] > 0]

@@ -1,7 +1,7 @@
 """Right-hand-side evaluation counts of jaxseat's shooting method, for the benchmarks.
 
-A shooting steady state carries two step counts (:class:`jaxseat.PeriodicOrbit`): ``steps``, the
-primal solver steps of every solve, and ``tangent_steps``, the part of them whose solves also push
+A shooting steady state carries two step counts (:class:`jaxseat.Solution`): ``steps``, the
+primal solver steps of every solve, and ``stats["tangent_steps"]``, the part of them whose solves also push
 the n monodromy tangent directions through the solver (``jax.jacfwd``). With the default Broyden
 update those are the monodromy at the start state and at the converged orbit (and the converged
 orbit of a retry); in an up/down sweep, after the first frequency, only the converged orbit's. The
@@ -14,16 +14,16 @@ with STAGES = 6 new stage evaluations per attempted Tsit5 (or RK45) step (FSAL) 
 direction counted as one more RHS evaluation per stage (a JVP of the vector field costs about one
 evaluation).
 
-The engine's ``SteadyState``, which sweeps return, keeps ``steps`` but has no field for
-``tangent_steps``. :func:`point_counts` and :func:`sweep_counts` therefore solve the same orbits
-as ``jaxseat.sweep(..., solver=jaxseat.Shooting())`` (an independent point; continuation sweeps) with the
-public :func:`jaxseat.shooting`, which returns the whole :class:`~jaxseat.PeriodicOrbit`.
-The benchmarks use them only in a separate, untimed counting pass and print at how many points its
-``steps`` equal the timed run's: a change of the sweep's shooting plan shows up there. Being another
-compiled program, the pass can differ by rounding, and adaptive step counts follow: on a 2-mass,
-fold-crossing 0.2 g up/down sweep of 5 frequencies, 4 of 20 points differed by 0.1–4 % (the library's
-own jitted and eager sweeps differ likewise). An exact count needs ``tangent_steps`` in the engine's
-``SteadyState``.
+:func:`point_counts` and :func:`sweep_counts` solve the same orbits as ``jaxseat.sweep(...,
+solver=jaxseat.Shooting())`` (an independent point; continuation sweeps) with the public
+:func:`jaxseat.shooting`, whose :class:`~jaxseat.Solution` holds both counts (the sweep's
+``Solution.stats`` now holds ``tangent_steps`` too). The benchmarks use them only in a
+separate, untimed counting pass and print at how many points its ``steps`` equal the timed run's:
+a change of the sweep's shooting plan shows up there. Being another compiled program, the pass can
+differ by rounding, and adaptive step counts follow: on a 2-mass, fold-crossing 0.2 g up/down
+sweep of 5 frequencies, 4 of 20 points differed by 0.1–4 % (the library's own jitted and eager
+sweeps differ likewise). An exact count would read the timed sweep's own
+``stats["tangent_steps"]``.
 """
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ STAGES = 6  # new RHS evaluations per attempted Tsit5 / RK45 step (FSAL)
 
 
 def _counts(orbit) -> dict:
-    return {"steps": orbit.steps, "tangent_steps": orbit.tangent_steps}
+    return {"steps": orbit.steps, "tangent_steps": orbit.stats["tangent_steps"]}
 
 
 def point_counts(model, accel, freq, settings: jaxseat.SteadyStateSettings) -> dict:
@@ -77,13 +77,14 @@ def _one_way_counts(model, accel, freqs, settings: jaxseat.SteadyStateSettings) 
 
     first = orbit_at(freqs[0], y_eq)
     ok0 = (first.status == jaxseat.Status.OK) & first.converged
-    carry0 = (jnp.where(ok0, first.y0, y_eq), first.monodromy)
+    carry0 = (jnp.where(ok0, first.y0, y_eq), first.stats["monodromy"])
 
     def step(carry, f):
         y, mono = carry
         orbit = orbit_at(f, y, mono)
         ok = (orbit.status == jaxseat.Status.OK) & orbit.converged
-        return (jnp.where(ok, orbit.y0, y_eq), jnp.where(ok, orbit.monodromy, mono)), _counts(orbit)
+        carry = (jnp.where(ok, orbit.y0, y_eq), jnp.where(ok, orbit.stats["monodromy"], mono))
+        return carry, _counts(orbit)
 
     _, rest = jax.lax.scan(step, carry0, freqs[1:])
     return jax.tree.map(lambda a, b: jnp.concatenate([a[None], b]), _counts(first), rest)

@@ -90,7 +90,7 @@ def test_small_amplitude_branch_is_the_linear_frf():
     k = m * (2 * np.pi * fn) ** 2
     w = 2 * np.pi * f
     expected = m * a / np.abs(k - m * w**2 + 1j * c * w)
-    got = np.abs(np.asarray(br.coeffs)[:n, 0, 1])
+    got = np.abs(np.asarray(br.points.coeffs)[:n, 0, 1])
     assert np.max(np.abs(got / expected - 1)) < 1e-3
     assert not branch_events(br.freq_hz, br.arclength, br.dfds, br.pd_sign)["folds"]
 
@@ -134,10 +134,10 @@ def test_seat_branch_orbits_are_periodic_in_real_time():
     accel = jnp.asarray(0.02 * G)
     br = jax.jit(lambda: continuation(model, accel, 3.0, 3.4, st, cs))()
     n = int(br.n_points)
-    assert n >= 4 and int(br.status) == 0 and bool(np.asarray(br.stable)[:n].all())
+    assert n >= 4 and int(br.status) == 0 and bool(np.asarray(br.points.stats["stable"])[:n].all())
     f = np.asarray(br.freq_hz)[:n]
     assert np.all(np.diff(f) > 0) and f[-1] > 3.1
-    y0 = np.asarray(br.y0)[:n]
+    y0 = np.asarray(br.points.y0)[:n]
     aux = model.prepare()
 
     def period(fr, y):

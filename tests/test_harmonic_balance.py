@@ -257,7 +257,7 @@ def test_continuation_finds_the_folds_of_fig_8c():
     n = int(br.n_points)
     d = np.asarray(br.dfds)[:n]
     between = np.cumsum(np.r_[0, (np.sign(d[1:]) != np.sign(d[:-1])).astype(int)]) == 1
-    stable = np.asarray(br.stable)[:n]
+    stable = np.asarray(br.points.stats["stable"])[:n]
     inside = np.flatnonzero(between)
     assert inside.size >= 3 and not stable[inside[1:-1]].any()
     assert stable[~between].all()

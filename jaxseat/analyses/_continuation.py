@@ -77,7 +77,8 @@ class BranchKernel:
     def solve(self, models, accels, progress) -> dict[str, np.ndarray]:
         f_start, f_end = float(self.spec.freqs[0]), float(self.spec.freqs[-1])
         br = continuation_grid(models, accels, f_start, f_end, self.settings, self.cont, self.solver)
-        c = np.asarray(br.coeffs)
+        pts = br.points
+        c = np.asarray(pts.coeffs)
         data = {
             "freq_hz": np.asarray(br.freq_hz),
             "arclength": np.asarray(br.arclength),
@@ -85,10 +86,10 @@ class BranchKernel:
             "coeffs_im": c.imag,
             "dfds": np.asarray(br.dfds),
             "pd_sign": np.asarray(br.pd_sign),
-            "floquet_max": np.asarray(br.floquet_max),
-            "newton": np.asarray(br.newton).astype(np.int32),
+            "floquet_max": np.asarray(pts.stats["floquet_max"]),
+            "newton": np.asarray(pts.iterations).astype(np.int32),
             "valid": np.asarray(br.valid),
-            "diagnostics": np.asarray(br.diagnostics, dtype=float),
+            "diagnostics": np.asarray(pts.diagnostics, dtype=float),
             "n_points": np.asarray(br.n_points).astype(np.int32),
             "status": np.asarray(br.status).astype(np.int32),
             "reached_end": np.asarray(br.reached_end),

@@ -33,12 +33,13 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-from jaxtyping import Array, Bool, Complex, Float, Int
+from jaxtyping import Array, Bool, Float, Int
 
 from ._fields import at_least, check_settings, positive, setting
 from ._model import Harmonic, SteadyStateModel, field
 from ._results import Status
 from ._shooting import sample_orbit, shooting
+from ._solution import Solution
 from ._steady_state import (
     _SOLVERS,
     SteadyStateSettings,
@@ -83,34 +84,53 @@ class Branch(eqx.Module):
     Attributes:
         freq_hz: excitation frequency of each point (Hz).
         arclength: cumulative scaled arclength s (1).
-        y0: orbit state at excitation phase 0.
-        coeffs: complex harmonic coefficients (P, n_out, H+1), as in the sweep results.
         dfds: fold test function, the frequency component of the unit tangent (Hz per unit s).
         pd_sign: sign of det(M + I): −1 when an odd number of real multipliers is below −1.
-        multipliers: Floquet multipliers (P, n); floquet_max: largest modulus; stable.
-        newton: corrector iterations per point.
         valid: the point exists; n_points: how many do.
-        diagnostics: the model's diagnostics per point (P, n_diag), as in ``Solution``.
         status: Status.OK, or the code of the failure that ended the branch early
             (Status.STEP_COLLAPSE: no step was accepted down to ds_min).
         reached_end: the branch left the frequency range at its far end.
+        points: the orbit of each point, a ``Solution`` batched along P: ``coeffs``
+            (P, n_out, H+1), ``y0`` (P, n) the state at excitation phase 0, ``diagnostics``
+            (P, n_diag), ``iterations`` the corrector's Newton iterations (the first point's:
+            its solver's), ``converged`` = ``valid``, ``status`` Status.OK at the valid points
+            and Status.NONFINITE past ``n_points`` (NaN entries), ``steps`` 0 (a branch does
+            not count solver steps), ``stats``: ``multipliers`` (P, n), ``floquet_max`` (the
+            largest modulus), ``stable`` (floquet_max ≤ 1 + 1e-9).
     """
 
     freq_hz: Float[Array, " P"]
     arclength: Float[Array, " P"]
-    y0: Float[Array, "P n"]
-    coeffs: Complex[Array, "P n_out H1"]
     dfds: Float[Array, " P"]
     pd_sign: Float[Array, " P"]
-    multipliers: Complex[Array, "P n"]
-    floquet_max: Float[Array, " P"]
-    stable: Bool[Array, " P"]
-    newton: Int[Array, " P"]
     valid: Bool[Array, " P"]
     n_points: Int[Array, ""]
-    diagnostics: Float[Array, "P n_diag"]
     status: Int[Array, ""]
     reached_end: Bool[Array, ""]
+    points: Solution
+
+
+def branch_points(valid, y0, coeffs, diagnostics, newton, multipliers, fmax) -> Solution:
+    """The points of a branch (``Branch.points``) from its buffers, masked to ``valid``."""
+    P = valid.shape[0]
+
+    def mask(x, fill):
+        return jnp.where(valid.reshape((P,) + (1,) * (x.ndim - 1)), x, fill)
+
+    return Solution(
+        coeffs=mask(coeffs, jnp.nan),
+        y0=mask(y0, jnp.nan),
+        status=jnp.where(valid, Status.OK, Status.NONFINITE).astype(jnp.int32),
+        converged=valid,
+        iterations=mask(newton, 0),
+        steps=jnp.zeros((P,), jnp.int32),
+        diagnostics=mask(diagnostics, jnp.nan),
+        stats=dict(
+            multipliers=mask(multipliers, jnp.nan),
+            floquet_max=mask(fmax, jnp.nan),
+            stable=valid & (fmax <= 1.0 + 1e-9),
+        ),
+    )
 
 
 def period_map(model: SteadyStateModel, accel, aux, settings: SteadyStateSettings, y, f):
@@ -353,19 +373,13 @@ def continuation(
     return Branch(
         freq_hz=mask(freqs, nan),
         arclength=mask(b["s"], nan),
-        y0=mask(y0s, nan),
-        coeffs=mask(coeffs, jnp.nan),
         dfds=mask(b["dfds"], nan),
         pd_sign=mask(b["pd"], nan),
-        multipliers=mask(b["mult"], jnp.nan),
-        floquet_max=mask(fmax, nan),
-        stable=valid & (fmax <= 1.0 + 1e-9),
-        newton=mask(b["newton"], 0),
         valid=valid,
         n_points=c["k"],
-        diagnostics=mask(diag, nan),
         status=c["status"],
         reached_end=c["reached"],
+        points=branch_points(valid, y0s, coeffs, diag, b["newton"], b["mult"], fmax),
     )
 
 

@@ -26,7 +26,7 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 
-from ._continuation import Branch, ContinuationSettings
+from ._continuation import Branch, ContinuationSettings, branch_points
 from ._harmonic_balance import (
     BalanceSettings,
     _floquet,
@@ -60,7 +60,8 @@ def hb_continuation(
 
     The first orbit is ``harmonic_balance`` at ``f_start`` from the equilibrium; corrector
     convergence is hb_residual ≤ ``hb.tol`` (the ``cont.newton_tol`` of shooting does not apply).
-    ``Branch.y0`` holds each orbit's phase-0 state; ``Branch.newton`` the corrector iterations.
+    ``Branch.points.y0`` holds each orbit's phase-0 state; ``Branch.points.iterations`` the
+    corrector iterations.
     """
     settings = SteadyStateSettings() if settings is None else settings
     cont = ContinuationSettings() if cont is None else cont
@@ -236,17 +237,11 @@ def _branch(model, accel, aux, c, b, settings, hb, y_first, f0) -> Branch:
     return Branch(
         freq_hz=mask(bb["f"], nan),
         arclength=mask(bb["s"], nan),
-        y0=mask(y0s, nan),
-        coeffs=mask(coeffs, nan),
         dfds=mask(bb["dfds"], nan),
         pd_sign=mask(pd, nan),
-        multipliers=mask(mult, nan),
-        floquet_max=mask(fmax, nan),
-        stable=valid & (fmax <= 1.0 + 1e-9),
-        newton=mask(bb["newton"], 0),
         valid=valid,
         n_points=c["k"],
-        diagnostics=mask(diag, nan),
         status=c["status"],
         reached_end=c["reached"],
+        points=branch_points(valid, y0s, coeffs, diag, bb["newton"], mult, fmax),
     )

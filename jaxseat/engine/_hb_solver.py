@@ -21,7 +21,9 @@ class HarmonicBalance(BalanceSettings, SteadyStateSolver):
     """Harmonic balance as a steady-state solver: Newton on the Fourier coefficients of the orbit
     (``harmonic_balance``). Its fields are its settings (static: changing one recompiles).
     Batches (``sweep``, ``grid``) are multi-pass: every point once with a short Newton budget,
-    then only the failed or unverified points re-solved in compacted chunks.
+    then only the failed or unverified points re-solved in compacted chunks. Its ``Solution.stats``
+    are those of ``harmonic_balance``; in a batch with ``refine`` every point's ``state_coeffs``
+    are zero-padded to 2H (``harmonics_used`` tells each point's H).
 
     Attributes:
         harmonics: H, harmonics of the state kept (1..H plus the mean); ≥ the output harmonics.
