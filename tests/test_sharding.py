@@ -21,8 +21,8 @@ SCRIPT = textwrap.dedent(
     import jax.numpy as jnp
     import numpy as np
     import jaxseat
-    from jaxseat.setups import build_foam_blocks
-    from jaxseat.engine._shard import grid_sharding, shard_leading
+    from jaxseat.foam_block import build_foam_blocks
+    from jaxseat.engine import grid_sharding, shard_leading
 
     assert jax.device_count() == 4, jax.devices()
     base = {
