@@ -9,6 +9,7 @@ seat's reproduce step computes against the model's element lengths and strains.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import jax.numpy as jnp
 import matplotlib
@@ -174,3 +175,20 @@ def test_posture_draws_elements_from_the_dataset(seat_and_q, tmp_path):
     for flag in (True, False):
         out = seat.plot_posture(equilibrium(model, q, flag), tmp_path / f"posture_{flag}.png")
         assert out.stat().st_size > 10_000
+
+
+def test_plot_result_asks_the_seat_setup_for_its_posture(seat_and_q, tmp_path, monkeypatch):
+    """A seat equilibrium goes to the seat's own figure (``Setup.figure``); another model's result
+    with the same variables, or a seat result of another kind, gets the generic figure."""
+    model, q = seat_and_q
+    drawn = []
+    monkeypatch.setattr(
+        seat._setup, "plot_posture", lambda ds, path, title: drawn.append(title) or Path(path)
+    )
+    ds = equilibrium(model, q, with_elements=True).assign_attrs(model="seat_occupant", analysis="equilibrium")
+    assert plots.plot_result(ds, tmp_path / "eq.png") == tmp_path / "eq.png"
+    assert drawn == ["seat_occupant equilibrium"]
+    assert seat.SeatSetup().figure(ds.assign_attrs(analysis="modes"), tmp_path / "m.png", "t") is None
+    other = ds.assign_attrs(model="foam_block")
+    out = plots.plot_result(other[["floor_force", "q"]], tmp_path / "generic.png")
+    assert out.stat().st_size > 5_000 and len(drawn) == 1
