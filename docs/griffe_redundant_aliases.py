@@ -28,7 +28,7 @@ class RedundantAliasesArePublic(griffe.Extension):
             return
         listed = {str(getattr(e, "name", e)) for e in mod.exports}
         for name, member in mod.members.items():
-            if not name.startswith("_") and (member.is_alias or member.is_module is False):
+            if not name.startswith("_") and (member.is_alias or not member.is_module):
                 member.public = name in listed
 
 

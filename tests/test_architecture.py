@@ -152,13 +152,18 @@ def test_subpackages_re_export_public_names():
 
 
 SCRIPT_DIRS = ("experiments", "benchmarks")
+
+
+def _all_of(text: str) -> list[str] | None:
+    """The ``__all__`` list of a module's source (None without one)."""
+    for n in ast.parse(text).body:
+        if isinstance(n, ast.Assign) and [getattr(t, "id", "") for t in n.targets] == ["__all__"]:
+            return list(ast.literal_eval(n.value))
+    return None
+
+
 # Every name in some __init__'s __all__ (the public API).
-PUBLIC = {
-    name
-    for p in PKG.rglob("__init__.py")
-    for m in re.finditer(r"^__all__ = (\[.*?\])", p.read_text(), re.M | re.S)
-    for name in ast.literal_eval(m[1])
-}
+PUBLIC = {name for p in PKG.rglob("__init__.py") for name in _all_of(p.read_text()) or ()}
 
 
 @pytest.mark.parametrize("folder", SCRIPT_DIRS)
@@ -321,15 +326,10 @@ def _public_api(inits: dict[str, str]) -> list[str]:
     for pkg, text in inits.items():
         tree = ast.parse(text)
         bound = {a.asname or a.name for n in tree.body if isinstance(n, ast.ImportFrom) for a in n.names}
-        listed = [
-            n.value
-            for n in tree.body
-            if isinstance(n, ast.Assign) and [getattr(t, "id", "") for t in n.targets] == ["__all__"]
-        ]
-        if not listed:
+        names = _all_of(text)
+        if names is None:
             bad.append(f"{pkg}: no __all__")
             continue
-        names = [ast.literal_eval(listed[0])][0]
         bad += [f"{pkg}: __all__ names {n!r}, which it does not import" for n in names if n not in bound]
         if pkg != "jaxseat":
             bad += [
@@ -356,10 +356,7 @@ def _inits() -> dict[str, str]:
 def test_each_public_name_is_exported_once():
     bad = _public_api(_inits())
     assert not bad, "public API:\n" + "\n".join(bad)
-    total = sum(
-        len(ast.literal_eval(re.search(r"^__all__ = (\[.*?\])", t, re.M | re.S)[1]))
-        for t in _inits().values()
-    )
+    total = sum(len(_all_of(t)) for t in _inits().values())
     assert total <= 188, f"{total} public names: the count only goes down (issue target 150)"
 
 

@@ -23,7 +23,7 @@ from ._mode_guard import reverse_mode_error
 from ._model import Harmonic, SteadyStateModel, field
 from ._model import outputs as model_outputs
 from ._results import STEADY_STATE_STATUSES, Status
-from ._solution import Solution
+from ._solution import Solution, failed_as_nan
 
 # Integer aliases of the status codes of a steady state (``Status`` carries their messages).
 STATUS_MEANINGS = {int(s): s.message for s in STEADY_STATE_STATUSES}
@@ -280,15 +280,14 @@ def transient_steady_state(model: SteadyStateModel, drive: Harmonic, y0, setting
         )
 
     c = jax.lax.while_loop(cond, body, init)
-    ok = c["status"] == Status.OK
-    coeffs = jnp.where(ok, c["cur"], jnp.nan)
     out = Solution(
-        coeffs=coeffs,
-        y0=jnp.where(ok, c["y"], jnp.nan),
+        coeffs=c["cur"],
+        y0=c["y"],
         status=c["status"],
-        converged=c["converged"] & ok,
+        converged=c["converged"],
         iterations=c["j"],
         steps=c["steps"],
-        diagnostics=jnp.where(ok, c["diag"], jnp.nan),
+        diagnostics=c["diag"],
     )
+    out = failed_as_nan(out, c["status"] == Status.OK)
     return reverse_mode_error(out, REVERSE_THROUGH_LOOP)

@@ -1,10 +1,10 @@
 """One adapter per model: config schema, model construction, labels, fit addresses, own analyses.
 
-The foam block, the foam law alone, the seat-occupant model and the seated human register
-themselves here; add a model with ``register_setup`` (see the docs: extending jaxseat).
+Each setup registers itself from its module (the foam law and the seated human here, the foam
+block and the seat in their families); add a model with ``register_setup`` (see the docs:
+extending jaxseat).
 """
 
-from . import _foam, _human
 from ._address import Address as Address
 from ._address import config_setter as config_setter
 from ._address import element as element
@@ -25,7 +25,3 @@ from ._registry import setup_names as setup_names
 from ._tables import schema_tables as schema_tables
 
 __all__ = ["Address", "Setup", "foam_from_spec", "get_setup", "register_setup", "setup_names"]
-
-
-register_setup(_foam.FoamSetup)
-register_setup(_human.HumanSetup)

@@ -11,6 +11,7 @@ from ..foam import FoamParams, check_monotone, cyclic_test
 from ..io import ConfigError, Key, ModelSection, RunSpec, positive, variable
 from ._address import Address, foam_addresses
 from ._base import Setup
+from ._registry import register_setup
 
 CYCLIC_KEYS = {
     "strain_rate": Key("float", 0.0043, "1/s", positive, "> 0", "compression rate"),
@@ -115,3 +116,6 @@ class FoamSetup(Setup):
 
     def analyse(self, spec: RunSpec) -> xr.Dataset:
         return cyclic_dataset(spec)
+
+
+register_setup(FoamSetup)

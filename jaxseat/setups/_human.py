@@ -25,6 +25,7 @@ from ..models.human import (
 )
 from ._address import Address
 from ._base import Setup, point_values
+from ._registry import register_setup
 
 MASS_KEYS = ("pelvis_mass", "viscera_mass", "upper_body_mass", "head_mass")
 STIFFNESS_KEYS = tuple(f"{j}_stiffness" for j in JOINTS)
@@ -271,3 +272,6 @@ def _config_entry(key: str, scaled: bool = True):
         cfg["human"][key] = float(v) / scale if scaled else float(v)
 
     return set_config
+
+
+register_setup(HumanSetup)
