@@ -7,7 +7,7 @@ import pytest
 
 import jaxseat
 from jaxseat.engine import HarmonicBalance, Status, _hb_sweep
-from jaxseat.engine._harmonic_balance import equilibrium_coeffs, newton, structure_of
+from jaxseat.engine._harmonic_balance import balance_newton, equilibrium_coeffs, structure_of
 from jaxseat.engine._hb_form import balance_problem
 from jaxseat.engine._hb_linalg import basis
 from jaxseat.engine._hb_queue import queued_newton
@@ -45,8 +45,10 @@ def test_queue_gives_the_iterates_and_iteration_counts_of_plain_newton():
 
             def point(f):
                 y_s = equilibrium_coeffs(y_eq, hb.harmonics)
-                c = newton(form, jaxseat.Harmonic(f, accel), aux_b, y_s, y_eq, bas, hb, st.atol, structure)
-                return c["y"], c["i"]
+                c = balance_newton(
+                    form, jaxseat.Harmonic(f, accel), aux_b, y_s, y_eq, bas, hb, st.atol, structure
+                )
+                return c.x, c.i
 
             return jax.vmap(point)(freqs)
 

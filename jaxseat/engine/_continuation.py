@@ -1,22 +1,14 @@
-"""Pseudo-arclength continuation of periodic orbits in the excitation frequency.
+"""Pseudo-arclength continuation of periodic orbits by shooting (the march: ``_arclength``).
 
 Unknowns u = (y₀, f): the state at excitation phase 0 and the frequency (Hz). The period map is
 taken in phase time τ = f·t ∈ [0, 1], dy/dτ = F(τ/f, y; f)/f, so f enters as a parameter and
 the Jacobian [∂Φ/∂y₀ ∂Φ/∂f] of the (n + 1) unknowns comes from one ``jax.jacfwd`` through a
-``diffrax.ForwardMode`` solve. Each step
-
-1. predicts u_p = u_k + Δs·t_k along the unit tangent t_k (null vector of [M − I, Φ_f], oriented
-   like the previous one),
-2. corrects by Newton on G(u) = (Φ(y₀; f) − y₀, ⟨W t_k, u − u_p⟩) = 0 (least-squares steps, so
-   neutral inert states get none),
-3. accepts the point if Newton converged within ``newton_iterations``, the tangent turned by
-   less than ``max_turn`` and the state is finite; otherwise halves Δs and retries.
-
-Δs grows by 1.5 after quick convergence (at most two corrections) up to ``ds_max``. Arclength
-uses the scaled metric W = diag(1/(n σ_y²), 1/σ_f²): σ_y per state, the largest |y| on the first
-orbit or at a branch point so far (so metres, m/s and pascals mix sensibly; the states count as
-their rms); σ_f, the frequency range. Everything runs in one
-``lax.while_loop`` with fixed-size buffers, so a batch of branches (levels, masses) vmaps.
+``diffrax.ForwardMode`` solve. The corrector is Newton on G(u) = (Φ(y₀; f) − y₀, ⟨W t_k, u − u_p⟩)
+= 0 with least-squares steps (so neutral inert states get none); the tangent is the null vector of
+[M − I, Φ_f], oriented like the previous one. Arclength uses the scaled metric
+W = diag(1/(n σ_y²), 1/σ_f²): σ_y per state, the largest |y| on the first orbit or at a branch
+point so far (so metres, m/s and pascals mix sensibly; the states count as their rms); σ_f, the
+frequency range.
 
 Per point: the Floquet multipliers (eigenvalues of M at the converged point), the fold test
 function df/ds (tangent's frequency component; a sign change is a saddle-node fold) and the
@@ -35,7 +27,9 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Bool, Float, Int
 
+from ._arclength import Corrector, March, march, valid_mask
 from ._fields import at_least, check_settings, positive, setting
+from ._iterate import IterationState, iterate
 from ._model import Harmonic, SteadyStateModel, field
 from ._results import Status
 from ._shooting import sample_orbit, shooting
@@ -113,10 +107,7 @@ class Branch(eqx.Module):
 def branch_points(valid, y0, coeffs, diagnostics, newton, multipliers, fmax) -> Solution:
     """The points of a branch (``Branch.points``) from its buffers, masked to ``valid``."""
     P = valid.shape[0]
-
-    def mask(x, fill):
-        return jnp.where(valid.reshape((P,) + (1,) * (x.ndim - 1)), x, fill)
-
+    mask = valid_mask(valid)
     return Solution(
         coeffs=mask(coeffs, jnp.nan),
         y0=mask(y0, jnp.nan),
@@ -157,6 +148,87 @@ def period_map(model: SteadyStateModel, accel, aux, settings: SteadyStateSetting
     return y_end, _status(sol.result, y_end)
 
 
+class ShootingCorrector(Corrector):
+    """The shooting corrector: unknowns u = (y₀, f) as one array, residual Φ(y₀; f) − y₀ in phase
+    time (``period_map``), least-squares steps on the bordered system in scaled unknowns, pinned
+    inert states (rows ``pin``)."""
+
+    model: SteadyStateModel
+    accel: Array
+    aux: object
+    settings: SteadyStateSettings
+    cont: ContinuationSettings = eqx.field(static=True)
+    sigma_f: float = eqx.field(static=True)
+    pin: Array
+
+    def linearize(self, u):
+        """(r, [∂r/∂y₀ ∂r/∂f], status) at u from one forward-mode solve (value as jacfwd's aux)."""
+        n = u.shape[0] - 1
+
+        def g(uu):
+            y_end, status = period_map(self.model, self.accel, self.aux, self.settings, uu[:n], uu[n])
+            r = y_end - uu[:n]
+            return r, (r, status)
+
+        jm, (r, status) = jax.jacfwd(g, has_aux=True)(u)
+        return r, jm, status
+
+    def scale(self, sig):
+        """D: u = D v puts the unknowns in the scaled metric. The states enter as their rms over
+        all n (÷√n), so a model with many states (the seat's 38) does not crowd out f."""
+        n = sig.shape[0]
+        return jnp.concatenate([sig * jnp.sqrt(n), jnp.full((1,), self.sigma_f, sig.dtype)])
+
+    def system(self, jm, t, sig):
+        """[J̃; t̃ᵀ; pins] in scaled unknowns v and scaled residuals r/σ: all entries O(1)."""
+        d = self.scale(sig)
+        return jnp.concatenate([jm * d[None, :] / sig[:, None], (t / d)[None, :], self.pin], axis=0), d
+
+    def correct(self, u_pred, t, sig):
+        n = sig.shape[0]
+        d = self.scale(sig)
+        r_tol = self.cont.newton_tol * sig + 10.0 * self.settings.atol
+
+        def step(s: IterationState):
+            r, jm, status = self.linearize(s.x)
+            arc = jnp.sum((t / d) * (s.x - u_pred) / d)
+            done = jnp.all(jnp.abs(r) <= r_tol) & (jnp.abs(arc) <= 1e-6)
+            a, _ = self.system(jm, t, sig)
+            rhs = jnp.concatenate([r / sig, arc[None], jnp.zeros(n + 1, sig.dtype)])
+            du = d * jnp.linalg.lstsq(a, -rhs)[0]
+            return jnp.where(done, s.x, s.x + du), done, status == Status.OK, jm
+
+        jm0 = jnp.zeros((n, n + 1), sig.dtype)
+        c = iterate(step, u_pred, jm0, self.cont.newton_iterations)
+        return c.x, c.info, c.i, c.done & c.ok & jnp.all(jnp.isfinite(c.x))
+
+    def tangent(self, jm, t_prev, sig):
+        n = sig.shape[0]
+        a, d = self.system(jm, t_prev, sig)
+        rhs = jnp.zeros(a.shape[0], sig.dtype).at[n].set(1.0)
+        tv = jnp.linalg.lstsq(a, rhs)[0]
+        tv = tv / jnp.linalg.norm(tv)
+        return d * tv * jnp.sign(jnp.sum(tv * t_prev / d))
+
+    def inner(self, a, b, sig):
+        d = self.scale(sig)
+        return jnp.sum((a / d) * (b / d))
+
+    def freq(self, u):
+        return u[-1]
+
+    def rescale(self, sig, u):
+        return jnp.maximum(sig, jnp.abs(u[:-1]))
+
+    def record(self, jm):
+        """Floquet multipliers and the period-doubling sign det(M + I) at the point."""
+        n = jm.shape[0]
+        mono = jm[:, :n] + jnp.eye(n, dtype=jm.dtype)
+        mult = jnp.linalg.eigvals(mono)
+        sign, _ = jnp.linalg.slogdet(mono + jnp.eye(n, dtype=jm.dtype))
+        return dict(mult=mult, pd=sign)
+
+
 def continuation(
     model: SteadyStateModel,
     accel: Float[Array, ""],
@@ -178,9 +250,7 @@ def continuation(
     y_eq = model.initial_state(aux)
     n = y_eq.shape[0]
     dt = y_eq.dtype
-    P = cont.max_points
-    f_lo, f_hi = min(f_start, f_end), max(f_start, f_end)
-    sigma_f = f_hi - f_lo
+    sigma_f = abs(f_end - f_start)
     sense = 1.0 if f_end >= f_start else -1.0
     accel = jnp.asarray(accel, dt)
 
@@ -192,77 +262,15 @@ def continuation(
         warmup_cycles=cont.warmup_cycles,
     )
     y_first = first.y0
-
-    # One solve gives value and Jacobian: jacfwd with the value as aux.
-    def jac_aux(u):
-        def g(uu):
-            y_end, status = period_map(model, accel, aux, settings, uu[:n], uu[n])
-            r = y_end - uu[:n]
-            return r, (r, status)
-
-        jm, (r, status) = jax.jacfwd(g, has_aux=True)(u)
-        return r, jm, status
-
-    def scale(sig):
-        """D: u = D v puts the unknowns in the scaled metric. The states enter as their rms over
-        all n (÷√n), so a model with many states (the seat's 38) does not crowd out f."""
-        return jnp.concatenate([sig * jnp.sqrt(n), jnp.full((1,), sigma_f, dt)])
-
-    def scaled_system(jm, t, sig, pin):
-        """[J̃; t̃ᵀ; pins] in scaled unknowns v and scaled residuals r/σ: all entries O(1)."""
-        d = scale(sig)
-        return jnp.concatenate([jm * d[None, :] / sig[:, None], (t / d)[None, :], pin], axis=0), d
-
-    def tangent(jm, t_prev, sig, pin):
-        """Unit tangent (scaled metric) in the null space of jm, oriented like t_prev (u units)."""
-        a, d = scaled_system(jm, t_prev, sig, pin)
-        rhs = jnp.zeros(a.shape[0], dt).at[n].set(1.0)
-        tv = jnp.linalg.lstsq(a, rhs)[0]
-        tv = tv / jnp.linalg.norm(tv)
-        return d * tv * jnp.sign(jnp.sum(tv * t_prev / d))
-
-    def floquet(jm):
-        mono = jm[:, :n] + jnp.eye(n, dtype=dt)
-        mult = jnp.linalg.eigvals(mono)
-        sign, _ = jnp.linalg.slogdet(mono + jnp.eye(n, dtype=dt))
-        return mult, sign
-
-    def corrector(u_pred, t_k, sig, pin):
-        d = scale(sig)
-        r_tol = cont.newton_tol * sig + 10.0 * settings.atol
-
-        def cond(c):
-            return (c["i"] < cont.newton_iterations) & ~c["done"] & (c["status"] == Status.OK)
-
-        def body(c):
-            r, jm, status = jac_aux(c["u"])
-            arc = jnp.sum((t_k / d) * (c["u"] - u_pred) / d)
-            done = jnp.all(jnp.abs(r) <= r_tol) & (jnp.abs(arc) <= 1e-6)
-            a, _ = scaled_system(jm, t_k, sig, pin)
-            rhs = jnp.concatenate([r / sig, arc[None], jnp.zeros(n + 1, dt)])
-            step = d * jnp.linalg.lstsq(a, -rhs)[0]
-            u_new = jnp.where(done, c["u"], c["u"] + step)
-            return dict(i=c["i"] + 1, u=u_new, done=done, status=status, jm=jm)
-
-        init = dict(
-            i=jnp.asarray(0),
-            u=u_pred,
-            done=jnp.asarray(False),
-            status=jnp.asarray(Status.OK),
-            jm=jnp.zeros((n, n + 1), dt),
-        )
-        c = jax.lax.while_loop(cond, body, init)
-        ok = c["done"] & (c["status"] == Status.OK) & jnp.all(jnp.isfinite(c["u"]))
-        return c["u"], c["jm"], c["i"], ok
-
-    # First point: its Jacobian, tangent toward f_end and the state scale.
     u0 = jnp.concatenate([y_first, jnp.asarray([f_start], dt)])
-    _, jm0, status0 = jac_aux(u0)
+    probe = ShootingCorrector(model, accel, aux, settings, cont, sigma_f, jnp.zeros((n + 1, n + 1), dt))
+    _, jm0, status0 = probe.linearize(u0)
     # Conserved states (e.g. the Prony states of the elastic variant, never driven: Φ_i ≡ y_i, a
     # zero row of the Jacobian) make a family of orbits, one per value, and widen the null space
     # of [M − I, Φ_f] beyond the branch; pin them with rows e_iᵀ (no step in them).
     inert = jnp.all(jnp.abs(jm0) <= 1e-12, axis=1)
     pin = jnp.diag(jnp.concatenate([inert, jnp.zeros(1, bool)]).astype(dt))
+    corrector = ShootingCorrector(model, accel, aux, settings, cont, sigma_f, pin)
     # State scale: each state's largest |y| over the first orbit (phase-0 values can be near zero).
     m_s = settings.samples_per_cycle
     period0 = 1.0 / f_start
@@ -278,84 +286,14 @@ def continuation(
     sig0 = jnp.max(jnp.abs(ys0), axis=0)
     sig0 = jnp.maximum(sig0, jnp.maximum(1e-8 * jnp.max(sig0), 1e-300))
     e_f = jnp.zeros(n + 1, dt).at[n].set(sense * sigma_f)
-    t0 = tangent(jm0, e_f, sig0, pin)
-    mult0, pd0 = floquet(jm0)
+    t0 = corrector.tangent(jm0, e_f, sig0)
     ok0 = (status0 == Status.OK) & first.converged & jnp.all(jnp.isfinite(u0))
+    status = jnp.where(ok0, Status.OK, jnp.maximum(status0, first.status))
+    c = march(corrector, cont, u0, t0, sig0, jm0, first.iterations, ok0, status, f_start, f_end)
 
-    nan = jnp.asarray(jnp.nan, dt)
-    bufs = dict(
-        u=jnp.full((P, n + 1), nan).at[0].set(u0),
-        s=jnp.full((P,), nan).at[0].set(0.0),
-        dfds=jnp.full((P,), nan).at[0].set(t0[n]),
-        pd=jnp.full((P,), nan).at[0].set(pd0),
-        mult=jnp.full((P, n), jnp.nan + 0j, mult0.dtype).at[0].set(mult0),
-        newton=jnp.zeros((P,), jnp.int32).at[0].set(first.iterations.astype(jnp.int32)),
-    )
-    carry0 = dict(
-        k=jnp.asarray(1),
-        u=u0,
-        t=t0,
-        ds=jnp.asarray(cont.ds0, dt),
-        s=jnp.asarray(0.0, dt),
-        sig=sig0,
-        done=~ok0,
-        status=jnp.where(ok0, Status.OK, jnp.maximum(status0, first.status)),
-        reached=jnp.asarray(False),
-        bufs=bufs,
-    )
-
-    def cond(c):
-        return ~c["done"] & (c["k"] < P)
-
-    def body(c):
-        d = scale(c["sig"])
-        u_pred = c["u"] + c["ds"] * c["t"]
-        u_new, jm, iters, ok = corrector(u_pred, c["t"], c["sig"], pin)
-        t_new = tangent(jm, c["t"], c["sig"], pin)
-        cos_turn = jnp.sum((t_new / d) * (c["t"] / d))
-        ok = ok & (cos_turn >= jnp.cos(cont.max_turn))
-        ds_next = jnp.where(
-            ok, jnp.minimum(jnp.where(iters <= 3, 1.5, 1.0) * c["ds"], cont.ds_max), 0.5 * c["ds"]
-        )
-        collapse = ~ok & (ds_next < cont.ds_min)
-        f_new = u_new[n]
-        out = ok & ((f_new > f_hi) | (f_new < f_lo))
-        reached = out & (sense * (f_new - f_start) > 0)
-        mult, pd = floquet(jm)
-        k = c["k"]
-        b = c["bufs"]
-        s_new = c["s"] + c["ds"]
-
-        def put(buf, val):
-            return jnp.where(ok, buf.at[k].set(val), buf)
-
-        bufs = dict(
-            u=put(b["u"], u_new),
-            s=put(b["s"], s_new),
-            dfds=put(b["dfds"], t_new[n]),
-            pd=put(b["pd"], pd),
-            mult=put(b["mult"], mult),
-            newton=put(b["newton"], iters.astype(jnp.int32)),
-        )
-        sig = jnp.where(ok, jnp.maximum(c["sig"], jnp.abs(u_new[:n])), c["sig"])
-        return dict(
-            k=jnp.where(ok, k + 1, k),
-            u=jnp.where(ok, u_new, c["u"]),
-            t=jnp.where(ok, t_new, c["t"]),
-            ds=jnp.maximum(ds_next, cont.ds_min),
-            s=jnp.where(ok, s_new, c["s"]),
-            sig=sig,
-            done=out | collapse,
-            status=jnp.where(collapse, Status.STEP_COLLAPSE, c["status"]),
-            reached=reached,
-            bufs=bufs,
-        )
-
-    c = jax.lax.while_loop(cond, body, carry0)
-    b = c["bufs"]
-    valid = jnp.arange(P) < c["k"]
-    freqs = b["u"][:, n]
-    y0s = b["u"][:, :n]
+    b = c.points
+    freqs = b.u[:, n]
+    y0s = b.u[:, :n]
 
     def sample(y, f):
         """Harmonics and diagnostics of the orbit through y at phase 0 (real time)."""
@@ -364,22 +302,26 @@ def continuation(
         return sample_orbit(model, Harmonic(f_safe, accel), y_safe, settings, aux)[:2]
 
     coeffs, diag = jax.vmap(sample)(y0s, freqs)
-    fmax = jnp.max(jnp.abs(b["mult"]), axis=1)
+    return assemble_branch(c, freqs, b.record["pd"], y0s, coeffs, diag, b.record["mult"])
 
-    def mask(x, fill):
-        v = valid.reshape((P,) + (1,) * (x.ndim - 1))
-        return jnp.where(v, x, fill)
 
+def assemble_branch(c: March, freqs, pd, y0s, coeffs, diag, mult) -> Branch:
+    """The ``Branch`` of a finished march from its buffers and each point's orbit (harmonics,
+    diagnostics, phase-0 state, Floquet multipliers), masked to the valid points."""
+    b = c.points
+    valid = jnp.arange(b.s.shape[0]) < c.k
+    mask = valid_mask(valid)
+    fmax = jnp.max(jnp.abs(mult), axis=1)
     return Branch(
-        freq_hz=mask(freqs, nan),
-        arclength=mask(b["s"], nan),
-        dfds=mask(b["dfds"], nan),
-        pd_sign=mask(b["pd"], nan),
+        freq_hz=mask(freqs, jnp.nan),
+        arclength=mask(b.s, jnp.nan),
+        dfds=mask(b.dfds, jnp.nan),
+        pd_sign=mask(pd, jnp.nan),
         valid=valid,
-        n_points=c["k"],
-        status=c["status"],
-        reached_end=c["reached"],
-        points=branch_points(valid, y0s, coeffs, diag, b["newton"], b["mult"], fmax),
+        n_points=c.k,
+        status=c.status,
+        reached_end=c.reached,
+        points=branch_points(valid, y0s, coeffs, diag, b.iterations, mult, fmax),
     )
 
 

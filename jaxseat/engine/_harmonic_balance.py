@@ -42,6 +42,7 @@ from jaxtyping import Array, ArrayLike, Float, Int
 from ._fields import at_least, check_settings, setting
 from ._hb_form import balance_problem, physical_state
 from ._hb_linalg import Basis, basis, coupling, dense_jacobian, factor, hill_multipliers, solve
+from ._iterate import IterationState, iterate, zeros_like_output
 from ._model import Harmonic, SteadyStateModel, field, field_jacobian
 from ._model import outputs as model_outputs
 from ._results import Status
@@ -170,11 +171,24 @@ def newton_tol(hb: BalanceSettings, dtype) -> float:
     return max(hb.tol, 100 * float(jnp.finfo(dtype).eps))
 
 
+class BalanceStep(eqx.Module):
+    """What one Newton iteration on the balance leaves (``IterationState.info``).
+
+    Attributes:
+        fac: the factorized Jacobian at the iterate (``factor``; its ``sign`` is sign det J).
+        sig: the state sizes of the residual measure there (``state_scale``).
+        r: the relative residual there (``relative_residual``: the ``hb_residual``).
+    """
+
+    fac: dict
+    sig: Float[Array, " n"]
+    r: Float[Array, ""]
+
+
 def newton_step(model, drive, aux, y, y_eq, b: Basis, hb: BalanceSettings, atol, structure):
-    """One damped Newton iteration on the balance at ``y`` (M, n), no parameter tangents. Returns
-    dict(y, fac, sig, r, done, finite): the next iterate (``y`` itself where it already passes the
-    convergence test, ``done``), the factorized Jacobian and the state sizes at ``y`` and its
-    relative residual ``r``."""
+    """One damped Newton iteration on the balance at ``y`` (M, n), no parameter tangents, in the
+    step form of ``newton``: (the next iterate (``y`` itself where it already passes the
+    convergence test), that test, finiteness, the ``BalanceStep`` at ``y``)."""
     tol = newton_tol(hb, y.dtype)
     omega = drive.omega
     r, cpl = residual_coupling(model, drive, aux, y, b)
@@ -189,50 +203,39 @@ def newton_step(model, drive, aux, y, y_eq, b: Basis, hb: BalanceSettings, atol,
         return relative_residual(residual(model, drive, aux, y_t, b), state_scale(y_t, y_eq, atol))
 
     def ls_cond(s):  # k = −1: the full step is still to be tried
-        return (s["k"] < 0) | ((s["k"] < hb.line_search) & ~(s["r"] <= (1.0 - 1e-4 * s["lam"]) * res))
+        return (s[0] < 0) | ((s[0] < hb.line_search) & ~(s[2] <= (1.0 - 1e-4 * s[1]) * res))
 
-    def ls_body(s):  # one trace of the residual for the full and the halved steps
-        lam = 0.5 * s["lam"]
-        return dict(k=s["k"] + 1, lam=lam, r=trial(lam))
+    def ls_body(s):  # (k, lam, r): one trace of the residual for the full and the halved steps
+        lam = 0.5 * s[1]
+        return s[0] + 1, lam, trial(lam)
 
     dt = y.dtype
-    ls0 = dict(k=jnp.asarray(-1), lam=jnp.asarray(2.0, dt), r=jnp.asarray(jnp.inf, dt))
-    ls = jax.lax.while_loop(ls_cond, ls_body, ls0)
-    y_new = jnp.where(done, y, y + ls["lam"] * step)
+    ls0 = (jnp.asarray(-1), jnp.asarray(2.0, dt), jnp.asarray(jnp.inf, dt))
+    lam = jax.lax.while_loop(ls_cond, ls_body, ls0)[1]
+    y_new = jnp.where(done, y, y + lam * step)
     finite = jnp.all(jnp.isfinite(y_new)) & jnp.isfinite(res)
-    return dict(y=y_new, fac=fac, sig=sig, r=res, done=done, finite=finite)
+    return y_new, done, finite, BalanceStep(fac, sig, res)
 
 
-def newton(model, drive, aux, y_start, y_eq, b: Basis, hb: BalanceSettings, atol, structure, iterations=None):
+def balance_newton(
+    model, drive, aux, y_start, y_eq, b: Basis, hb: BalanceSettings, atol, structure, iterations=None
+) -> IterationState:
     """Damped Newton on the balance from ``y_start`` (M, n); no parameter tangents (pass
     stop-gradient copies), at most ``iterations`` iterations (may be traced; default
-    ``hb.max_iterations``). Returns dict(y, fac, sig, i, r, done, finite): ``fac`` factorizes the
-    Jacobian at the final iterate, sig the state sizes of the residual measure there."""
+    ``hb.max_iterations``), counting the steps taken. ``info`` is the ``BalanceStep`` of the
+    final iterate, ``ok`` its finiteness."""
     m, n = y_start.shape
     dt = y_start.dtype
-    omega = drive.omega
     limit = hb.max_iterations if iterations is None else iterations
 
-    def cond(c):
-        return (c["i"] < limit) & ~c["done"] & c["finite"]
+    def step(s: IterationState):
+        return newton_step(model, drive, aux, s.x, y_eq, b, hb, atol, structure)
 
-    def body(c):
-        out = newton_step(model, drive, aux, c["y"], y_eq, b, hb, atol, structure)
-        return dict(out, i=c["i"] + (~out["done"]).astype(jnp.int32))
-
-    fac_shape = jax.eval_shape(
-        lambda: factor(jnp.zeros((m, m, n, n), dt), b, omega, structure, jnp.ones(n, dt))
-    )
-    init = dict(
-        y=y_start,
-        fac=jax.tree.map(lambda x: jnp.zeros(x.shape, x.dtype), fac_shape),
-        sig=jnp.ones(n, dt),
-        i=jnp.asarray(0, jnp.int32),
-        r=jnp.asarray(jnp.inf, dt),
-        done=jnp.asarray(False),
-        finite=jnp.all(jnp.isfinite(y_start)),
-    )
-    return jax.lax.while_loop(cond, body, init)
+    cpl0 = jnp.zeros((m, m, n, n), dt)
+    fac0 = zeros_like_output(lambda: factor(cpl0, b, drive.omega, structure, jnp.ones(n, dt)))
+    info0 = BalanceStep(fac0, jnp.ones(n, dt), jnp.asarray(jnp.inf, dt))
+    ok0 = jnp.all(jnp.isfinite(y_start))
+    return iterate(step, y_start, info0, limit, ok0=ok0, count_converged=False)
 
 
 def orbit_diagnostics(model: SteadyStateModel, aux, ys):
@@ -271,9 +274,15 @@ def _floquet(model, drive, aux, y_coeffs, y0, settings: SteadyStateSettings, hb,
     return mult, y_end, steps.astype(jnp.int32)
 
 
-def _core(c: dict) -> dict:
-    """The part of a Newton result that defines the accepted orbit."""
-    return {k: c[k] for k in ("y", "fac", "sig", "r", "done", "finite")}
+class _Attempts(eqx.Module):
+    """Loop state of the retry schedule: the last attempt's Newton, whether it is accepted, the
+    attempts and the Newton iterations of all, and the first converged full-level orbit."""
+
+    last: IterationState
+    good: Array
+    tries: Array
+    i: Array
+    best: IterationState
 
 
 def _schedule(hb: BalanceSettings, has_start: bool):
@@ -363,39 +372,37 @@ def harmonic_balance(
     def attempt(y_start, level):
         # Newton only: the one integration (Floquet, verification) follows at the accepted orbit.
         drive_l = Harmonic(drive_c.freq_hz * level[1], drive_c.accel * level[0], drive_c.phase)
-        c = newton(model_c, drive_l, aux_c, y_start, y_eq_c, b, hb, settings.atol, structure, iterations)
-        return dict(c, good=c["done"] & c["finite"] & (c["fac"]["sign"] > 0))
+        atol = settings.atol
+        return balance_newton(model_c, drive_l, aux_c, y_start, y_eq_c, b, hb, atol, structure, iterations)
 
-    def again(c):
-        k = c["tries"]
-        y_s = jnp.where(origin[k] == 0, start_c, jnp.where(origin[k] == 1, y_const, c["y"]))
+    def again(c: _Attempts) -> _Attempts:
+        k = c.tries
+        y_s = jnp.where(origin[k] == 0, start_c, jnp.where(origin[k] == 1, y_const, c.last.x))
         y_s = jnp.where(jnp.all(jnp.isfinite(y_s)), y_s, y_const)
         r = attempt(y_s, levels[k])
-        r["good"] = r["good"] & counts[k]
+        good = r.done & r.ok & (r.info.fac["sign"] > 0) & counts[k]
         # The first converged full-level orbit (maybe a saddle) is kept if nothing better follows.
-        keep = c["best"]["done"] | ~(counts[k] & r["done"] & r["finite"])
-        best = jax.tree.map(lambda old, new: jnp.where(keep, old, new), c["best"], _core(r))
-        return dict(r, i=c["i"] + r["i"], tries=k + 1, best=best)
+        keep = c.best.done | ~(counts[k] & r.done & r.ok)
+        best = jax.tree.map(lambda old, new: jnp.where(keep, old, new), c.best, r)
+        return _Attempts(last=r, good=good, tries=k + 1, i=c.i + r.i, best=best)
 
-    shapes = jax.eval_shape(attempt, start_c, levels[0])
-    init = jax.tree.map(lambda s: jnp.zeros(s.shape, s.dtype), shapes)
-    init["tries"] = jnp.asarray(0)
-    init["best"] = _core(init)
-    res = jax.lax.while_loop(lambda c: (c["tries"] == 0) | (~c["good"] & (c["tries"] < n_try)), again, init)
-    use_best = ~res["good"] & res["best"]["done"]
-    res = dict(res, **jax.tree.map(lambda a, b_: jnp.where(use_best, a, b_), res["best"], _core(res)))
-    y_star, sig = res["y"], res["sig"]
+    zero = zeros_like_output(attempt, start_c, levels[0])
+    init = _Attempts(last=zero, good=jnp.asarray(False), tries=jnp.asarray(0), i=zero.i, best=zero)
+    res = jax.lax.while_loop(lambda c: (c.tries == 0) | (~c.good & (c.tries < n_try)), again, init)
+    use_best = ~res.good & res.best.done
+    fin = jax.tree.map(lambda a, b_: jnp.where(use_best, a, b_), res.best, res.last)
+    y_star, sig = fin.x, fin.info.sig
     # Implicit-function step: the live residual through the frozen factorized Jacobian.
     r_live = residual(model, drive, aux, y_star, b)
-    y_coeffs = y_star + solve(res["fac"], r_live, b, structure)
+    y_coeffs = y_star + solve(fin.info.fac, r_live, b, structure)
     ys = b.E @ y_coeffs
     ts = b.tau / drive.omega
     outs = jax.vmap(lambda t, yy: model_outputs(model, t, yy, drive, aux))(ts, ys)
     coeffs = harmonic_coefficients(outs, hb.samples, settings.harmonics)
     ys_c = jax.lax.stop_gradient(ys)
     diag = orbit_diagnostics(model_c, aux_c, ys_c)
-    finite = res["finite"] & jnp.all(jnp.isfinite(ys))
-    converged = res["done"] & finite
+    finite = fin.ok & jnp.all(jnp.isfinite(ys))
+    converged = fin.done & finite
     y0_c = b.E[0] @ y_star
     mult, y_end, steps = _floquet(model_c, drive_c, aux_c, y_star, y0_c, settings, hb, b, converged)
     if y_end is not None:
@@ -406,19 +413,19 @@ def harmonic_balance(
         defect, verified = jnp.asarray(jnp.nan, dt), jnp.asarray(True)
     top = jnp.max(jnp.hypot(y_star[hb.harmonics], y_star[2 * hb.harmonics]) / sig)
     status = jnp.where(verified, Status.OK, Status.HB_UNVERIFIED)
-    status = jnp.where(~finite, Status.NONFINITE, jnp.where(~res["done"], Status.HB_NOT_CONVERGED, status))
+    status = jnp.where(~finite, Status.NONFINITE, jnp.where(~fin.done, Status.HB_NOT_CONVERGED, status))
     fmax = jnp.max(jnp.abs(mult))
     return Solution(
         coeffs=coeffs,
         y0=physical_state(model, ys[0], aux),
         status=status.astype(jnp.int32),
         converged=converged,
-        iterations=res["i"],
+        iterations=res.i,
         steps=steps,
         diagnostics=diag,
         stats=dict(
             state_coeffs=y_coeffs,
-            hb_residual=res["r"],
+            hb_residual=fin.info.r,
             top_harmonic=top,
             harmonics_used=jnp.asarray(hb.harmonics, jnp.int32),
             period_defect=defect,

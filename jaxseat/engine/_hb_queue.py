@@ -19,7 +19,7 @@ from __future__ import annotations
 import equinox as eqx
 import jax
 import jax.numpy as jnp
-from jaxtyping import Array, Float, Int
+from jaxtyping import Array, Bool, Float, Int
 
 from ._harmonic_balance import BalanceSettings, equilibrium_coeffs, newton_step, structure_of
 from ._hb_linalg import basis
@@ -29,6 +29,20 @@ from ._steady_state import SteadyStateSettings
 
 def _row(tree, r):
     return jax.tree.map(lambda x: x[r] if eqx.is_array(x) else x, tree)
+
+
+class _Queue(eqx.Module):
+    """Loop state of ``queued_newton``: per lane the point it holds (``idx``), its iterate and
+    iterations, whether it is live; the next point to load; per point the final iterate and
+    its iterations."""
+
+    idx: Int[Array, " k"]
+    y: Float[Array, "k M n"]
+    i: Int[Array, " k"]
+    live: Bool[Array, " k"]
+    nxt: Int[Array, ""]
+    out: Float[Array, "P M n"]
+    its: Int[Array, " P"]
 
 
 def queued_newton(
@@ -66,12 +80,14 @@ def queued_newton(
     def step(idx, y):
         r = idx // nf
         drive = Harmonic(freqs[idx % nf], accels[r])
-        o = newton_step(_row(forms, r), drive, _row(auxes, r), y, y_eqs[r], bas, hb, settings.atol, structure)
-        return o["y"], o["done"], o["finite"]
+        y_new, done, finite, _ = newton_step(
+            _row(forms, r), drive, _row(auxes, r), y, y_eqs[r], bas, hb, settings.atol, structure
+        )
+        return y_new, done, finite
 
     idx0 = jnp.arange(k)
     y0 = jax.vmap(start)(idx0)
-    init = dict(
+    init = _Queue(
         idx=idx0,
         y=y0,
         i=jnp.zeros(k, jnp.int32),
@@ -81,26 +97,23 @@ def queued_newton(
         its=jnp.zeros(n_pts, jnp.int32),
     )
 
-    def body(c):
-        y_new, done, finite = jax.vmap(step)(c["idx"], c["y"])
-        i = c["i"] + (~done).astype(jnp.int32)
-        fin = c["live"] & (done | ~finite | (i >= hb.max_iterations))
-        dst = jnp.where(fin, c["idx"], n_pts)  # out of bounds: dropped
-        out = c["out"].at[dst].set(y_new, mode="drop")
-        its = c["its"].at[dst].set(i, mode="drop")
-        new = c["nxt"] + jnp.cumsum(fin) - 1
+    def body(c: _Queue) -> _Queue:
+        y_new, done, finite = jax.vmap(step)(c.idx, c.y)
+        i = c.i + (~done).astype(jnp.int32)
+        fin = c.live & (done | ~finite | (i >= hb.max_iterations))
+        dst = jnp.where(fin, c.idx, n_pts)  # out of bounds: dropped
+        new = c.nxt + jnp.cumsum(fin) - 1
         load = fin & (new < n_pts)
-        nidx = jnp.where(load, new, c["idx"])
         y = jnp.where(load[:, None, None], jax.vmap(start)(jnp.clip(new, 0, n_pts - 1)), y_new)
-        return dict(
-            idx=nidx,
+        return _Queue(
+            idx=jnp.where(load, new, c.idx),
             y=y,
             i=jnp.where(fin, 0, i),
-            live=jnp.where(fin, load, c["live"]),
-            nxt=c["nxt"] + jnp.sum(fin),
-            out=out,
-            its=its,
+            live=jnp.where(fin, load, c.live),
+            nxt=c.nxt + jnp.sum(fin),
+            out=c.out.at[dst].set(y_new, mode="drop"),
+            its=c.its.at[dst].set(i, mode="drop"),
         )
 
-    res = jax.lax.while_loop(lambda c: jnp.any(c["live"]), body, init)
-    return res["out"], res["its"]
+    res = jax.lax.while_loop(lambda c: jnp.any(c.live), body, init)
+    return res.out, res.its

@@ -33,10 +33,12 @@ from __future__ import annotations
 import dataclasses
 import functools
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
-from jaxtyping import Array, Float
+from jaxtyping import Array, Bool, Float, Int
 
+from ._iterate import IterationState, iterate
 from ._mode_guard import reverse_mode_error
 from ._model import Harmonic, SteadyStateModel
 from ._model import outputs as model_outputs
@@ -114,6 +116,19 @@ def monodromy(model: SteadyStateModel, drive: Harmonic, y0, settings: SteadyStat
     return mono, y_end, status, steps
 
 
+class _Attempt(eqx.Module):
+    """One shooting attempt (and the retry loop's running totals): the orbit's phase-0 state y,
+    its monodromy, Newton iterations, integrator steps (all, and those carrying the n monodromy
+    tangents) and whether it is accepted (converged, finite and stable)."""
+
+    y: Float[Array, " n"]
+    mono: Float[Array, "n n"]
+    i: Int[Array, ""]
+    steps: Int[Array, ""]
+    tangent: Int[Array, ""]
+    good: Bool[Array, ""]
+
+
 def shooting(
     model: SteadyStateModel,
     drive: Harmonic,
@@ -184,66 +199,53 @@ def shooting(
     def small(r, v):
         return jnp.linalg.norm(r) <= tol * (1.0 + jnp.linalg.norm(v))
 
-    def cond(c):
-        return (c["i"] < max_iterations) & ~c["done"] & (c["status"] == Status.OK)
-
-    def newton_body(c):
-        mono, (v_end, status, steps) = jax.jacfwd(flow, has_aux=True)(c["y"])
-        r = v_end - c["y"]
+    def newton_step(s: IterationState):
+        mono, (v_end, status, steps) = jax.jacfwd(flow, has_aux=True)(s.x)
+        r = v_end - s.x
         # Least-squares Newton step: a neutral direction (multiplier 1, e.g. the inert Prony
         # states of the elastic variant) has no residual and gets no step.
         step = jnp.linalg.lstsq(mono - eye, -r)[0]
-        done = small(r, c["y"])
-        y_new = jnp.where(done, c["y"], c["y"] + step)
-        return dict(c, i=c["i"] + 1, y=y_new, done=done, status=status, steps=c["steps"] + steps)
+        done = small(r, s.x)
+        return jnp.where(done, s.x, s.x + step), done, status == Status.OK, s.info + steps
 
-    def broyden_body(c):
-        # Secant (Broyden) step with the least-squares solve of the current Jacobian estimate.
-        step = jnp.linalg.lstsq(c["b"], -c["r"])[0]
-        y_new = c["y"] + step
+    def broyden_step(s: IterationState):
+        # Secant (Broyden) step with the least-squares solve of the current Jacobian estimate;
+        # the iterate is (y, its residual, the estimate).
+        y, r, bm = s.x
+        step = jnp.linalg.lstsq(bm, -r)[0]
+        y_new = y + step
         _, (v_end, status, steps) = flow(y_new)
         r_new = v_end - y_new
         den = jnp.maximum(step @ step, 1e-300)
-        b = c["b"] + jnp.outer(r_new - c["r"] - c["b"] @ step, step) / den
-        done = small(r_new, y_new)
-        return dict(
-            c, i=c["i"] + 1, y=y_new, r=r_new, b=b, done=done, status=status, steps=c["steps"] + steps
-        )
+        bm = bm + jnp.outer(r_new - r - bm @ step, step) / den
+        return (y_new, r_new, bm), small(r_new, y_new), status == Status.OK, s.info + steps
 
-    def attempt(y_start, n_warm, mono_start, r_start, use_r):
+    def attempt(y_start, n_warm, mono_start, r_start, use_r) -> _Attempt:
         """Warm up for n_warm periods, iterate (Broyden from mono_start; with use_r, r_start is
         the residual at the start and no period is spent on it), take the monodromy at the
-        result. Returns its state, monodromy, iterations, steps, tangent steps, good."""
+        result."""
         _, y_w, status_w, steps_w = integrate(model_c, drive_c, y_start, n_warm * period_c, settings, aux_c)
         if update == "newton":
-            init = dict(i=jnp.asarray(0), y=y_w, done=jnp.asarray(False), status=status_w, steps=steps_w)
-            c = jax.lax.while_loop(cond, newton_body, init)
-            tangent = c["steps"] - steps_w
+            c = iterate(newton_step, y_w, steps_w, max_iterations, ok0=status_w == Status.OK)
+            y_found, tangent = c.x, c.info - steps_w
         else:
             # A zero-length solve where the residual is already known (lanes differ under vmap).
             _, v0, st0, steps_0 = integrate(
                 model_c, drive_c, y_w, jnp.where(use_r, 0.0, period_c), fwd, aux_c
             )
             r0 = jnp.where(use_r, r_start, v0 - y_w)
-            init = dict(
-                i=jnp.asarray(0),
-                y=y_w,
-                r=r0,
-                b=mono_start - eye,
-                done=small(r0, y_w),
-                status=jnp.maximum(status_w, st0),
-                steps=steps_w + steps_0,
-            )
-            c = jax.lax.while_loop(cond, broyden_body, init)
-            tangent = jnp.zeros_like(c["steps"])
-        mono, (_, _, steps_m) = jax.jacfwd(flow, has_aux=True)(c["y"])
+            x0 = (y_w, r0, mono_start - eye)
+            ok0 = jnp.maximum(status_w, st0) == Status.OK
+            c = iterate(broyden_step, x0, steps_w + steps_0, max_iterations, done0=small(r0, y_w), ok0=ok0)
+            y_found, tangent = c.x[0], jnp.zeros_like(c.info)
+        mono, (_, _, steps_m) = jax.jacfwd(flow, has_aux=True)(y_found)
         fmax = jnp.max(jnp.abs(jnp.linalg.eigvals(mono)))
-        good = c["done"] & (c["status"] == Status.OK) & jnp.all(jnp.isfinite(c["y"]))
-        return dict(
-            y=c["y"],
+        good = c.done & c.ok & jnp.all(jnp.isfinite(y_found))
+        return _Attempt(
+            y=y_found,
             mono=mono,
-            i=c["i"],
-            steps=c["steps"] + steps_m,
+            i=c.i,
+            steps=c.info + steps_m,
             tangent=tangent + steps_m,
             good=good & (fmax <= 1.0 + 1e-9),
         )
@@ -264,41 +266,28 @@ def shooting(
     # retry_cycles > 0, attempt 1 after retry_cycles periods of transient, which settle on a
     # stable orbit (e.g. after a sweep's jump past a fold), from the last monodromy. One traced
     # attempt serves both (half the compile of two copies).
-    def try_again(c):
-        first = c["tries"] == 0
+    def try_again(c: tuple[_Attempt, Array]):
+        last, tries = c
+        first = tries == 0
         warm = jnp.where(first, n_warm, retry_cycles)
-        m_start = jnp.where(first | ~jnp.all(jnp.isfinite(c["mono"])), mono_init, c["mono"])
+        m_start = jnp.where(first | ~jnp.all(jnp.isfinite(last.mono)), mono_init, last.mono)
         r = attempt(y, warm, m_start, r_init, first & r_known)
-        return dict(
-            r,
-            i=c["i"] + r["i"],
-            steps=c["steps"] + r["steps"],
-            tangent=c["tangent"] + r["tangent"],
-            tries=c["tries"] + 1,
-        )
+        total = _Attempt(r.y, r.mono, last.i + r.i, last.steps + r.steps, last.tangent + r.tangent, r.good)
+        return total, tries + 1
 
     n_tries = 2 if retry_cycles > 0 else 1
-    res = jax.lax.while_loop(
-        lambda c: (c["tries"] == 0) | (~c["good"] & (c["tries"] < n_tries)),
-        try_again,
-        dict(
-            y=y,
-            mono=mono_init,
-            i=jnp.asarray(0),
-            steps=steps_init,
-            tangent=steps_init,
-            good=jnp.asarray(False),
-            tries=jnp.asarray(0),
-        ),
+    init = _Attempt(y, mono_init, jnp.asarray(0), steps_init, steps_init, jnp.asarray(False))
+    res, _ = jax.lax.while_loop(
+        lambda c: (c[1] == 0) | (~c[0].good & (c[1] < n_tries)), try_again, (init, jnp.asarray(0))
     )
-    y_star, mono = res["y"], res["mono"]
+    y_star, mono = res.y, res.mono
     mult = jnp.linalg.eigvals(mono)
     # Implicit-function step: Φ_T with the live parameters, the Jacobian frozen at y*.
     if settings.adjoint == "forward":
         # Forward mode: a custom JVP adds the step's tangent only when one is asked for, so a
         # plain solve pays no extra period.
         y_orbit = y_star + _ift_step(settings, model, drive, aux, y_star, mono)
-        steps_p = jnp.zeros_like(res["steps"])
+        steps_p = jnp.zeros_like(res.steps)
     else:  # reverse mode needs the step traced: one more period with the live parameters
         _, v_end, _, steps_p = integrate(model, drive, y_star, 1.0 / drive.freq_hz, settings, aux)
         y_orbit = y_star + jnp.linalg.lstsq(mono - eye, y_star - v_end)[0]
@@ -311,15 +300,15 @@ def shooting(
         y0=y_orbit,
         status=status,
         converged=ok & (residual <= 10 * tol * (1.0 + jnp.linalg.norm(y_star))),
-        iterations=res["i"],
-        steps=res["steps"] + steps_p + steps_o,
+        iterations=res.i,
+        steps=res.steps + steps_p + steps_o,
         diagnostics=diag,
         stats=dict(
             residual=residual,
             multipliers=mult,
             floquet_max=fmax,
             stable=fmax <= 1.0 + 1e-9,
-            tangent_steps=res["tangent"],
+            tangent_steps=res.tangent,
             monodromy=mono,
         ),
     )

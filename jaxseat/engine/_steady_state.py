@@ -19,6 +19,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 from ._fields import at_least, check_settings, one_of, positive, setting
+from ._iterate import IterationState, iterate
 from ._mode_guard import reverse_mode_error
 from ._model import Harmonic, SteadyStateModel, field
 from ._model import outputs as model_outputs
@@ -249,45 +250,31 @@ def transient_steady_state(model: SteadyStateModel, drive: Harmonic, y0, setting
     status0 = jnp.where(bad_start, Status.NONFINITE, status0)
 
     cplx = jnp.result_type(y_eq.dtype, jnp.complex64)
-    init = dict(
-        j=jnp.asarray(0),
-        y=y_start,
-        prev=jnp.full((n_out, settings.harmonics + 1), jnp.nan, cplx),
-        cur=jnp.full((n_out, settings.harmonics + 1), jnp.nan, cplx),
-        converged=jnp.asarray(False),
-        status=status0,
-        steps=steps0,
-        diag=jnp.full(diag_eq.shape, jnp.nan, y_eq.dtype),
+    # The iterate: the state at the window's end, its harmonics and diagnostics.
+    x0 = (
+        y_start,
+        jnp.full((n_out, settings.harmonics + 1), jnp.nan, cplx),
+        jnp.full(diag_eq.shape, jnp.nan, y_eq.dtype),
     )
 
-    def cond(c):
-        return (c["j"] < settings.max_windows) & ~c["converged"] & (c["status"] == Status.OK)
-
-    def body(c):
-        y_end, status, steps, coeffs, diag = window(c["y"])
-        diff = jnp.max(jnp.abs(coeffs - c["cur"]), axis=1)
+    def step(s: IterationState):
+        y_end, status, steps, coeffs, diag = window(s.x[0])
+        diff = jnp.max(jnp.abs(coeffs - s.x[1]), axis=1)
         scale = jnp.max(jnp.abs(coeffs), axis=1)
-        conv = (c["j"] > 0) & jnp.all(diff <= settings.tol * scale + settings.atol_ss)
-        return dict(
-            j=c["j"] + 1,
-            y=y_end,
-            prev=c["cur"],
-            cur=coeffs,
-            converged=conv & (status == Status.OK),
-            status=status,
-            steps=c["steps"] + steps,
-            diag=diag,
-        )
+        conv = (s.i > 0) & jnp.all(diff <= settings.tol * scale + settings.atol_ss)
+        ok = status == Status.OK
+        return (y_end, coeffs, diag), conv & ok, ok, (status, s.info[1] + steps)
 
-    c = jax.lax.while_loop(cond, body, init)
+    c = iterate(step, x0, (status0, steps0), settings.max_windows, ok0=status0 == Status.OK)
+    (y_last, coeffs, diag), (status, steps) = c.x, c.info
     out = Solution(
-        coeffs=c["cur"],
-        y0=c["y"],
-        status=c["status"],
-        converged=c["converged"],
-        iterations=c["j"],
-        steps=c["steps"],
-        diagnostics=c["diag"],
+        coeffs=coeffs,
+        y0=y_last,
+        status=status,
+        converged=c.done,
+        iterations=c.i,
+        steps=steps,
+        diagnostics=diag,
     )
-    out = failed_as_nan(out, c["status"] == Status.OK)
+    out = failed_as_nan(out, status == Status.OK)
     return reverse_mode_error(out, REVERSE_THROUGH_LOOP)
