@@ -8,7 +8,6 @@ from importlib.metadata import version as _version
 
 from .analyses import run as run
 from .engine import DIRECTIONS as DIRECTIONS
-from .engine import STATUS_MEANINGS as STATUS_MEANINGS
 from .engine import Branch as Branch
 from .engine import ContinuationSettings as ContinuationSettings
 from .engine import G as G
@@ -25,7 +24,6 @@ from .engine import branch_events as branch_events
 from .engine import continuation as continuation
 from .engine import enable_compile_cache as enable_compile_cache
 from .engine import harmonic_balance as harmonic_balance
-from .engine import harmonic_coefficients as harmonic_coefficients
 from .engine import integrate as integrate
 from .engine import shooting as shooting
 from .engine import steady_state as steady_state
@@ -62,7 +60,6 @@ from .setups import load_config as load_config
 __all__ = [
     "run",
     "DIRECTIONS",
-    "STATUS_MEANINGS",
     "Branch",
     "ContinuationSettings",
     "G",
@@ -79,7 +76,6 @@ __all__ = [
     "continuation",
     "enable_compile_cache",
     "harmonic_balance",
-    "harmonic_coefficients",
     "integrate",
     "shooting",
     "steady_state",

@@ -181,7 +181,7 @@ def test_status_enumeration_carries_its_messages():
     assert [int(s) for s in jaxseat.Status] == [0, 1, 2, 3, 4, 5, 6, 7]
     assert jaxseat.Status(7).message == "left the model's valid range"  # rides only
     assert jaxseat.Status(1).message == "max_steps reached" and jaxseat.Status.STEP_COLLAPSE == 4
-    assert jaxseat.STATUS_MEANINGS == {
+    assert {int(s): s.message for s in jaxseat.engine.STEADY_STATE_STATUSES} == {
         0: "ok",
         1: "max_steps reached",
         2: "solver failure",

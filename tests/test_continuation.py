@@ -11,7 +11,7 @@ import pytest
 
 import jaxseat
 from jaxseat import ConfigError
-from jaxseat.engine._continuation import ContinuationSettings, branch_events, continuation
+from jaxseat.engine import ContinuationSettings, branch_events, continuation
 
 G = 9.81
 STEADY = {"rtol": 1e-9, "atol": 1e-11}

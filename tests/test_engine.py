@@ -39,7 +39,7 @@ def test_harmonic_coefficients_recover_synthetic_signal():
     t = np.arange(n * n_p) / n  # ω = 2π, whole periods
     x = x0 + sum(amp[h - 1] * np.cos(2 * np.pi * h * t + ph[h - 1]) for h in range(1, H + 1))
     y = 2.0 * x  # a second output channel
-    got = np.asarray(js.harmonic_coefficients(jnp.asarray(np.c_[x, y]), n, H))
+    got = np.asarray(js.engine.harmonic_coefficients(jnp.asarray(np.c_[x, y]), n, H))
     assert got.shape == (2, H + 1)
     want = np.r_[x0, amp * np.exp(1j * ph)]
     np.testing.assert_allclose(got[0], want, rtol=1e-12, atol=1e-13)
@@ -392,4 +392,4 @@ def test_failure_flagging():
         assert np.all(np.isnan(out.coeffs[i, j]))
         assert not out.converged[i, j]
         assert np.all(np.isnan(out.y0[i, j])) and np.isnan(out.diagnostics[i, j, 0])
-    assert set(np.unique(out.status)) <= set(js.STATUS_MEANINGS)
+    assert set(np.unique(out.status)) <= {int(s) for s in js.engine.STEADY_STATE_STATUSES}

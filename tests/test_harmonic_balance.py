@@ -19,8 +19,8 @@ from jaxseat.engine import (
     HarmonicBalance,
     Status,
     branch_events,
+    continuation,
     harmonic_balance,
-    hb_continuation,
     shooting,
 )
 from jaxseat.engine._harmonic_balance import masked_orbit
@@ -246,7 +246,7 @@ def test_continuation_finds_the_folds_of_fig_8c():
     st = jaxseat.SteadyStateSettings(harmonics=2, rtol=1e-9, atol=1e-11)
     hb = HarmonicBalance(harmonics=8, samples=64)
     br = jax.jit(
-        lambda: hb_continuation(model, jnp.asarray(0.2 * G), 2.0, 4.5, st, ContinuationSettings(), hb)
+        lambda: continuation(model, jnp.asarray(0.2 * G), 2.0, 4.5, st, ContinuationSettings(), solver=hb)
     )()
     assert bool(br.reached_end) and int(br.status) == 0
     folds = sorted(

@@ -63,3 +63,7 @@ def test_solver_names_are_the_config_methods_and_settings_are_checked():
         jaxseat.sweep_grid(BLOCK, 0.1, None, jaxseat.SteadyStateSettings(), "up", None, "shooting")
     with pytest.raises(ValueError, match="cannot trace a branch"):
         jaxseat.Transient().branch(BLOCK, 0.1, 2.0, 4.0, jaxseat.SteadyStateSettings(), None)
+    with pytest.raises(ValueError, match="Transient cannot trace a branch: pass solver=Shooting()"):
+        jaxseat.continuation(BLOCK, 0.1, 2.0, 4.0, solver=jaxseat.Transient())
+    with pytest.raises(TypeError, match="not a solver object"):
+        jaxseat.continuation(BLOCK, 0.1, 2.0, 4.0, solver="harmonic_balance")

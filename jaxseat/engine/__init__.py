@@ -7,18 +7,18 @@ from ._compile_cache import enable_compile_cache as enable_compile_cache
 from ._continuation import Branch as Branch
 from ._continuation import ContinuationSettings as ContinuationSettings
 from ._continuation import branch_events as branch_events
-from ._continuation import continuation as continuation
 from ._continuation import period_map as period_map
 from ._dense import lu_factor as lu_factor
 from ._dense import lu_solve as lu_solve
 from ._dense import solve_bordered as solve_bordered
 from ._dense import solve_small as solve_small
 from ._dense import solve_spd as solve_spd
-from ._harmonic_balance import harmonic_balance as harmonic_balance
-from ._hb_continuation import hb_continuation as hb_continuation
 from ._hb_form import BalanceForm as BalanceForm
 from ._hb_form import balance_problem as balance_problem
 from ._hb_solver import HarmonicBalance as HarmonicBalance
+from ._hb_solver import harmonic_balance as harmonic_balance
+from ._iterate import IterationState as IterationState
+from ._iterate import iterate as iterate
 from ._model import G as G
 from ._model import Harmonic as Harmonic
 from ._model import SteadyStateModel as SteadyStateModel
@@ -41,18 +41,17 @@ from ._solvers import Shooting as Shooting
 from ._solvers import SteadyStateSolver as SteadyStateSolver
 from ._solvers import Transient as Transient
 from ._solvers import direction_labels as direction_labels
-from ._steady_state import STATUS_MEANINGS as STATUS_MEANINGS
 from ._steady_state import SteadyStateSettings as SteadyStateSettings
 from ._steady_state import harmonic_coefficients as harmonic_coefficients
 from ._steady_state import integrate as integrate
 from ._sweep import SOLVERS as SOLVERS
+from ._sweep import continuation as continuation
 from ._sweep import steady_state as steady_state
 from ._sweep import sweep as sweep
 from ._sweep import sweep_grid as sweep_grid
 
 __all__ = [
     "grid_order",
-    "NullProgress",
     "Progress",
     "TqdmProgress",
     "grid_sharding",

@@ -229,23 +229,14 @@ class ShootingCorrector(Corrector):
         return dict(mult=mult, pd=sign)
 
 
-def continuation(
-    model: SteadyStateModel,
-    accel: Float[Array, ""],
-    f_start: float,
-    f_end: float,
-    settings: SteadyStateSettings | None = None,
-    cont: ContinuationSettings | None = None,
-) -> Branch:
-    """Trace the branch of periodic orbits from ``f_start`` toward ``f_end`` (Hz) at peak base
-    acceleration ``accel`` (m/s²), through folds, unstable parts included (pure JAX, vmappable).
+def shooting_continuation(model: SteadyStateModel, accel, f_start, f_end, settings, cont) -> Branch:
+    """``continuation`` by shooting (what ``Shooting().branch`` runs): the branch of periodic
+    orbits from ``f_start`` toward ``f_end`` (Hz) at peak base acceleration ``accel`` (m/s²).
 
     The first orbit comes from ``shooting`` at ``f_start`` after
     ``cont.warmup_cycles`` periods from equilibrium; the branch ends when it leaves
     [min(f_start, f_end), max(f_start, f_end)], fills its buffers or Δs collapses.
     """
-    settings = SteadyStateSettings() if settings is None else settings
-    cont = ContinuationSettings() if cont is None else cont
     aux = model.prepare()
     y_eq = model.initial_state(aux)
     n = y_eq.shape[0]

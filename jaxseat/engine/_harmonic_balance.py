@@ -39,7 +39,6 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float, Int
 
-from ._fields import at_least, check_settings, setting
 from ._hb_form import balance_problem, physical_state
 from ._hb_linalg import Basis, basis, coupling, dense_jacobian, factor, hill_multipliers, solve
 from ._iterate import IterationState, iterate, zeros_like_output
@@ -57,49 +56,7 @@ from ._steady_state import (
 FLOQUET_METHODS = ("monodromy", "hill", "none")
 
 
-class BalanceSettings(eqx.Module):
-    """The settings of a harmonic-balance solve: the fields of the public ``HarmonicBalance``
-    solver (which documents them), read by the solve, the sweeps and the continuation.
-    """
-
-    harmonics: int = setting(8, "", ">= 1", at_least(1), "harmonics H of the state's Fourier series")
-    samples: int = setting(64, "per period", ">= 4", at_least(4), "time samples N per period (N > 2H)")
-    tol: float = setting(1e-9, "relative", "> 0", lambda x: x > 0, "Newton tolerance on the balance residual")
-    max_iterations: int = setting(30, "", ">= 1", at_least(1), "Newton iterations per attempt")
-    verify: bool = setting(True, "", doc="integrate one period from each orbit (period_defect)")
-    floquet: str = setting(
-        "monodromy",
-        "",
-        f"one of {FLOQUET_METHODS}",
-        lambda s: s in FLOQUET_METHODS,
-        "Floquet multipliers: one monodromy period, Hill's eigenvalues, or none",
-    )
-    line_search: int = setting(
-        8, "halvings", ">= 0", at_least(0), "step halvings of the line search per iteration"
-    )
-    retry: bool = setting(True, "", doc="sweeps: retry a failed or unstable warm start from equilibrium")
-    homotopy: int = setting(4, "levels", ">= 0", at_least(0), "levels of each fallback homotopy (0: none)")
-    defect_tol: float = setting(
-        1e-3, "relative", "> 0", lambda x: x > 0, "largest period_defect of a trusted orbit (else status 6)"
-    )
-    verify_max_steps: int = setting(
-        4096, "steps", ">= 1", at_least(1), "step limit of the verification / monodromy period"
-    )
-    first_pass_iterations: int = setting(
-        12, "", ">= 1", at_least(1), "Newton iterations of a batch's first pass (no retries)"
-    )
-    refine: bool = setting(True, "", doc="second pass of a batch at 2H harmonics and 2N samples")
-
-    def __check_init__(self):
-        check_settings(self, "harmonic_balance")
-        if self.samples <= 2 * self.harmonics:
-            raise ValueError(
-                f"harmonic_balance.samples = {self.samples} must exceed 2*harmonics = "
-                f"{2 * self.harmonics} (Nyquist); raise samples or lower harmonics"
-            )
-
-
-def check_harmonics(settings: SteadyStateSettings, hb: BalanceSettings) -> None:
+def check_harmonics(settings: SteadyStateSettings, hb) -> None:
     """Raise ValueError if the balance keeps fewer harmonics than the outputs ask for."""
     if hb.harmonics < settings.harmonics:
         raise ValueError(
@@ -166,7 +123,7 @@ def structure_of(model: SteadyStateModel, n: int) -> tuple[int, int]:
     return nq, ns
 
 
-def newton_tol(hb: BalanceSettings, dtype) -> float:
+def newton_tol(hb, dtype) -> float:
     """Newton's relative tolerance: ``hb.tol``, raised to 100·ε of the float type if below."""
     return max(hb.tol, 100 * float(jnp.finfo(dtype).eps))
 
@@ -185,7 +142,7 @@ class BalanceStep(eqx.Module):
     r: Float[Array, ""]
 
 
-def newton_step(model, drive, aux, y, y_eq, b: Basis, hb: BalanceSettings, atol, structure):
+def newton_step(model, drive, aux, y, y_eq, b: Basis, hb, atol, structure):
     """One damped Newton iteration on the balance at ``y`` (M, n), no parameter tangents, in the
     step form of ``newton``: (the next iterate (``y`` itself where it already passes the
     convergence test), that test, finiteness, the ``BalanceStep`` at ``y``)."""
@@ -218,7 +175,7 @@ def newton_step(model, drive, aux, y, y_eq, b: Basis, hb: BalanceSettings, atol,
 
 
 def balance_newton(
-    model, drive, aux, y_start, y_eq, b: Basis, hb: BalanceSettings, atol, structure, iterations=None
+    model, drive, aux, y_start, y_eq, b: Basis, hb, atol, structure, iterations=None
 ) -> IterationState:
     """Damped Newton on the balance from ``y_start`` (M, n); no parameter tangents (pass
     stop-gradient copies), at most ``iterations`` iterations (may be traced; default
@@ -285,7 +242,7 @@ class _Attempts(eqx.Module):
     best: IterationState
 
 
-def _schedule(hb: BalanceSettings, has_start: bool):
+def _schedule(hb, has_start: bool):
     """Attempts (accel factor, freq factor, start: 0 given / 1 equilibrium / 2 last, final): from
     ``start``; then (sweeps) from the equilibrium; then two homotopies from the equilibrium over
     ``hb.homotopy`` levels each, every level started from the last: in the amplitude (accel·j/L)
@@ -302,54 +259,19 @@ def _schedule(hb: BalanceSettings, has_start: bool):
     return sched
 
 
-def harmonic_balance(
+def balance_solve(
     model: SteadyStateModel,
     drive: Harmonic,
-    settings: SteadyStateSettings | None = None,
-    hb: BalanceSettings | None = None,
+    settings: SteadyStateSettings,
+    hb,
     *,
     aux=None,
     start: Float[Array, "M n"] | None = None,
     iterations: Int[ArrayLike, ""] | None = None,
     attempts: Int[ArrayLike, ""] | None = None,
 ) -> Solution:
-    """Periodic orbit of ``model`` under ``drive`` by harmonic balance (pure JAX, vmappable).
-
-    Args:
-        settings: output harmonics (``settings.harmonics`` ≤ ``hb.harmonics``), the integrator's
-            tolerances for the Floquet / verification solves, and ``atol``, the absolute floor of
-            the state sizes in the residual measure (state units).
-        hb: the balance's settings, a ``HarmonicBalance`` solver (default ``HarmonicBalance()``).
-        start: state coefficients (2H+1, n) to start Newton from (e.g. a neighbour's
-            ``state_coeffs``); default the static equilibrium, whose first Newton step is the
-            linear response. With ``hb.retry`` a failed or unstable result from ``start`` is
-            retried from the equilibrium.
-        iterations: Newton iterations per attempt at most, in place of ``hb.max_iterations``;
-            a traced value, so one compiled program serves several budgets (the sweeps' quick
-            and full re-solves).
-        attempts: attempts of the retry schedule (start, equilibrium, homotopy levels) at
-            most, in place of the whole schedule; traced, as ``iterations``.
-
-    Returns a ``Solution`` (``y0`` the orbit's state at excitation phase 0, ``iterations`` the
-    Newton iterations of all attempts, ``converged`` the test of ``hb.tol``, ``status``
-    Status.OK, HB_NOT_CONVERGED, HB_UNVERIFIED or NONFINITE, ``steps`` the integrator steps of
-    the verification / Floquet period, ``diagnostics`` over the orbit's samples) with ``stats``:
-
-    - ``state_coeffs``: real Fourier coefficients (2H+1, n) of the balance's variables (the
-      state less the model's ``rate_offset``): mean, cos 1..H, sin 1..H in phase time ωt (a warm
-      start for the next frequency);
-    - ``hb_residual``: relative residual of the balance (module docstring);
-    - ``top_harmonic``: |harmonic H| / |orbit| of the state, largest over states (truncation);
-    - ``harmonics_used``: H;
-    - ``period_defect``: max over states of |Φ_T(y₀) − y₀| / (range of the state on the orbit +
-      atol), NaN without ``hb.verify``;
-    - ``multipliers``, ``floquet_max``, ``stable``: Floquet multipliers (n,), the largest modulus
-      and whether it is ≤ 1 + 1e-9 (NaN / False with ``floquet = "none"``).
-
-    Differentiable in the model and drive (implicit function theorem, module docstring).
-    """
-    settings = SteadyStateSettings() if settings is None else settings
-    hb = BalanceSettings() if hb is None else hb
+    """``harmonic_balance`` with its settings given: ``hb`` a ``HarmonicBalance`` solver (read
+    by attribute; this module does not import the solver class, which imports it)."""
     check_harmonics(settings, hb)
     for name, v in (("iterations", iterations), ("attempts", attempts)):
         if isinstance(v, int) and v < 1:

@@ -31,10 +31,9 @@ from jaxtyping import Array
 from ._arclength import Corrector, March, march
 from ._continuation import Branch, ContinuationSettings, assemble_branch
 from ._harmonic_balance import (
-    BalanceSettings,
     _floquet,
+    balance_solve,
     converged_test,
-    harmonic_balance,
     newton_tol,
     orbit_diagnostics,
     residual,
@@ -128,21 +127,19 @@ def hb_continuation(
     accel,
     f_start: float,
     f_end: float,
-    settings: SteadyStateSettings | None = None,
-    cont: ContinuationSettings | None = None,
-    hb: BalanceSettings | None = None,
+    settings: SteadyStateSettings,
+    cont: ContinuationSettings,
+    hb,
 ) -> Branch:
-    """Trace the branch of harmonic-balance orbits from ``f_start`` toward ``f_end`` (Hz) at peak
-    base acceleration ``accel`` (m/s²), through folds (pure JAX, vmappable).
+    """``continuation`` by harmonic balance (what ``HarmonicBalance().branch`` runs): the branch
+    of harmonic-balance orbits from ``f_start`` toward ``f_end`` (Hz) at peak base acceleration
+    ``accel`` (m/s²).
 
     The first orbit is ``harmonic_balance`` at ``f_start`` from the equilibrium; corrector
     convergence is hb_residual ≤ ``hb.tol`` (the ``cont.newton_tol`` of shooting does not apply).
     ``Branch.points.y0`` holds each orbit's phase-0 state; ``Branch.points.iterations`` the
     corrector iterations.
     """
-    settings = SteadyStateSettings() if settings is None else settings
-    cont = ContinuationSettings() if cont is None else cont
-    hb = BalanceSettings() if hb is None else hb
     model, aux = balance_problem(model)
     y_eq = model.initial_state(aux)
     n, dt = y_eq.shape[0], y_eq.dtype
@@ -163,7 +160,7 @@ def hb_continuation(
         abs(f_end - f_start),
     )
 
-    first = harmonic_balance(model, Harmonic(jnp.asarray(f_start, dt), accel), settings, hb, aux=aux)
+    first = balance_solve(model, Harmonic(jnp.asarray(f_start, dt), accel), settings, hb, aux=aux)
     y_first = first.stats["state_coeffs"]
     f0 = jnp.asarray(f_start, dt)
     sig0 = state_scale(y_first, y_eq, settings.atol)

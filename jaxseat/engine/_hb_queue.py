@@ -21,7 +21,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Bool, Float, Int
 
-from ._harmonic_balance import BalanceSettings, equilibrium_coeffs, newton_step, structure_of
+from ._harmonic_balance import equilibrium_coeffs, newton_step, structure_of
 from ._hb_linalg import basis
 from ._model import Harmonic
 from ._steady_state import SteadyStateSettings
@@ -52,7 +52,7 @@ def queued_newton(
     accels,
     freqs,
     settings: SteadyStateSettings,
-    hb: BalanceSettings,
+    hb,
     lanes: int,
 ) -> tuple[Float[Array, "P M n"], Int[Array, " P"]]:
     """Newton from the equilibrium for every (row, frequency) point of a grid on ``lanes`` lanes.

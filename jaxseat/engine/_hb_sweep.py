@@ -35,7 +35,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from ._harmonic_balance import BalanceSettings, equilibrium_coeffs, harmonic_balance, masked_orbit
+from ._harmonic_balance import balance_solve, equilibrium_coeffs, masked_orbit
 from ._hb_form import balance_problem
 from ._hb_queue import queued_newton
 from ._model import Harmonic, SteadyStateModel
@@ -63,7 +63,7 @@ def pad_solutions(sol: Solution, harmonics: int) -> Solution:
     return dataclasses.replace(sol, stats=dict(sol.stats, state_coeffs=padded))
 
 
-def second_pass_settings(hb: BalanceSettings) -> BalanceSettings:
+def second_pass_settings(hb):
     """The settings of the second pass (``hb`` with 2H, 2N if ``hb.refine``)."""
     if not hb.refine:
         return hb
@@ -157,7 +157,7 @@ def _lane_solver(solver, models, auxes, accels, per: int):
     return one
 
 
-def _first_pass_settings(hb: BalanceSettings) -> BalanceSettings:
+def _first_pass_settings(hb):
     it = min(hb.max_iterations, hb.first_pass_iterations)
     return dataclasses.replace(hb, retry=False, homotopy=0, max_iterations=it)
 
@@ -173,7 +173,7 @@ def _stage_solver(settings, hb, refine: bool = True):
         y_eq = equilibrium_coeffs(balance_equilibrium(model, aux), hb2.harmonics)
         y_s = pad_harmonics(y_s, hb2.harmonics)
         y_s = jnp.where(jnp.all(jnp.isfinite(y_s)), y_s, y_eq)
-        o = harmonic_balance(
+        o = balance_solve(
             model,
             Harmonic(f, accel),
             settings,
@@ -224,7 +224,7 @@ def _stage_lanes(n: int) -> int:
     return max(1, min(4 if _single_cpu() else 64, n // 16))
 
 
-def _first_pass(models, auxes, accels, freqs, settings, hb1: BalanceSettings):
+def _first_pass(models, auxes, accels, freqs, settings, hb1):
     """Every point of the grid from the equilibrium with the first pass's settings: Solutions,
     leading dims (row, freq). On one CPU device with more points than a
     cache batch, Newton runs as a work queue (``queued_newton``)
@@ -245,7 +245,7 @@ def _first_pass(models, auxes, accels, freqs, settings, hb1: BalanceSettings):
 
     def row(model, aux, accel, starts_row):
         def point(f, y_s):
-            o = harmonic_balance(model, Harmonic(f, accel), settings, hb1, aux=aux, start=y_s)
+            o = balance_solve(model, Harmonic(f, accel), settings, hb1, aux=aux, start=y_s)
             return masked_orbit(o)
 
         return jax.vmap(point)(freqs, starts_row)
@@ -262,7 +262,7 @@ def _first_pass(models, auxes, accels, freqs, settings, hb1: BalanceSettings):
     return first
 
 
-def hb_independent_grid(models, accels, freqs, settings, hb: BalanceSettings):
+def hb_independent_grid(models, accels, freqs, settings, hb):
     """Independent multi-pass sweep (module docstring) over a batch of models and levels, the second
     pass compacted over the whole (batch × frequency) grid (``sweep`` uses it with a batch of
     one). Leaves have leading dims (batch, direction = 1, freq)."""
@@ -298,7 +298,7 @@ def hb_independent_grid(models, accels, freqs, settings, hb: BalanceSettings):
     return jax.tree.map(lambda x: x.reshape((b, 1, nf) + x.shape[1:]), out)
 
 
-def hb_chain(model, accel, freqs, settings, aux, hb: BalanceSettings, report=None):
+def hb_chain(model, accel, freqs, settings, aux, hb, report=None):
     """The first pass of an up/down sweep: over ``freqs`` in the given order, each orbit started
     from the previous one's state coefficients (a failed point restarts the next from the
     equilibrium). With ``hb.retry`` a start that fails or lands on a saddle (past a fold) is
@@ -311,7 +311,7 @@ def hb_chain(model, accel, freqs, settings, aux, hb: BalanceSettings, report=Non
         f, i = xs
         if report is not None:
             report(i)
-        orbit = harmonic_balance(model, Harmonic(f, accel), settings, hb, aux=aux, start=y_start)
+        orbit = balance_solve(model, Harmonic(f, accel), settings, hb, aux=aux, start=y_start)
         nxt = jnp.where(orbit.converged, orbit.stats["state_coeffs"], y_const)
         return nxt, masked_orbit(orbit)
 

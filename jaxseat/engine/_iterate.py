@@ -55,6 +55,7 @@ def iterate(
     done0: Bool[ArrayLike, ""] = False,
     ok0: Bool[ArrayLike, ""] = True,
     count_converged: bool = True,
+    fixed: bool = False,
 ) -> IterationState:
     """Iterate ``step`` from ``x0`` while the iterate is not converged, the last step succeeded
     and fewer than ``max_iterations`` (may be traced) iterations were counted.
@@ -69,6 +70,9 @@ def iterate(
             ends the loop before it starts).
         count_converged: count the iteration that only finds ``done`` (True: every linearization
             counts; False: only the steps taken).
+        fixed: run ``max_iterations`` (a Python int) loop bodies in a ``fori_loop``, each one
+            leaving the state as it is once the loop would have stopped: reverse-mode
+            differentiable (a ``while_loop`` is not), at the cost of the skipped bodies' work.
     """
     dt = jnp.int32
 
@@ -87,6 +91,13 @@ def iterate(
         ok=jnp.asarray(ok0, bool),
         info=info0,
     )
+    if fixed:
+
+        def masked(_, s: IterationState) -> IterationState:
+            go = cond(s)
+            return jax.tree.map(lambda new, old: jnp.where(go, new, old), body(s), s)
+
+        return jax.lax.fori_loop(0, max_iterations, masked, init)
     return jax.lax.while_loop(cond, body, init)
 
 

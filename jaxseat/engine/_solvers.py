@@ -22,7 +22,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from ._continuation import continuation
+from ._continuation import shooting_continuation
 from ._fields import check_settings, one_of, positive, setting
 from ._model import Harmonic, SteadyStateModel
 from ._progress import report_step
@@ -109,7 +109,8 @@ class SteadyStateSolver(eqx.Module):
     def branch(self, model, accel, f_start: float, f_end: float, settings, cont):
         """The branch of periodic orbits from ``f_start`` to ``f_end`` (Hz) through folds."""
         raise ValueError(
-            f"sweep.method = {self.name!r} cannot trace a branch: use 'shooting' or 'harmonic_balance'"
+            f"{type(self).__name__} cannot trace a branch: pass solver=Shooting() or HarmonicBalance() "
+            f"(in a config, sweep.method = 'shooting' or 'harmonic_balance', not {self.name!r})"
         )
 
 
@@ -208,4 +209,4 @@ class Shooting(SteadyStateSolver):
         return jax.tree.map(lambda a, b: jnp.concatenate([a[None], b]), head, rest)
 
     def branch(self, model, accel, f_start, f_end, settings, cont):
-        return continuation(model, accel, f_start, f_end, settings, cont)
+        return shooting_continuation(model, accel, f_start, f_end, settings, cont)

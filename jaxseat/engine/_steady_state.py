@@ -23,11 +23,10 @@ from ._iterate import IterationState, iterate
 from ._mode_guard import reverse_mode_error
 from ._model import Harmonic, SteadyStateModel, field
 from ._model import outputs as model_outputs
-from ._results import STEADY_STATE_STATUSES, Status
+from ._results import Status
 from ._solution import Solution, failed_as_nan
 
 # Integer aliases of the status codes of a steady state (``Status`` carries their messages).
-STATUS_MEANINGS = {int(s): s.message for s in STEADY_STATE_STATUSES}
 
 _SOLVERS = {
     "tsit5": diffrax.Tsit5,

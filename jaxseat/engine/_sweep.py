@@ -14,6 +14,7 @@ from __future__ import annotations
 import equinox as eqx
 from jaxtyping import Array, Float
 
+from ._continuation import Branch, ContinuationSettings
 from ._hb_solver import HarmonicBalance
 from ._model import Harmonic, SteadyStateModel
 from ._progress import Progress, progress_token
@@ -68,6 +69,32 @@ def steady_state(
     aux = model.prepare() if aux is None else aux
     solver = _solver(solver)
     return _checked(solver, solver.point(model, drive, y0, settings, aux, continuing=continuing))
+
+
+def continuation(
+    model: SteadyStateModel,
+    accel: Float[Array, ""],
+    f_start: float,
+    f_end: float,
+    settings: SteadyStateSettings | None = None,
+    cont: ContinuationSettings | None = None,
+    *,
+    solver: SteadyStateSolver | None = None,
+) -> Branch:
+    """The branch of periodic orbits of ``model`` from ``f_start`` toward ``f_end`` (Hz) at peak
+    base acceleration ``accel`` (m/s²) by pseudo-arclength continuation in the frequency, through
+    folds, unstable parts included (pure JAX, vmappable).
+
+    ``solver``: ``Shooting()`` (default; the corrector integrates one period per iteration) or
+    ``HarmonicBalance()`` (the corrector solves the balance; no time integration along the
+    branch). ``cont``: the step control (``ContinuationSettings``). The branch ends when it leaves
+    [min(f_start, f_end), max(f_start, f_end)], fills its buffers or its step collapses
+    (``Branch.status``); ``branch_events`` finds its folds and period doublings.
+    """
+    settings = SteadyStateSettings() if settings is None else settings
+    cont = ContinuationSettings() if cont is None else cont
+    solver = Shooting() if solver is None else _solver(solver)
+    return solver.branch(model, accel, f_start, f_end, settings, cont)
 
 
 def sweep(

@@ -52,6 +52,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import ArrayLike, Float
 
+from ..engine import IterationState, iterate
 from ..foam import DEFAULT_STRAIN_MAX, FoamParams
 from ._foam_record import (
     _delta_operator,
@@ -180,8 +181,9 @@ def _stage1_core(dt, rate, il, j0, j1, w, y, weight, starts, *, n, alpha_bounds,
     def lm(u0):
         # Each iteration evaluates residual and Jacobian once, at the trial point, and accepts or
         # rejects it; the first trial is the start itself (accepted against f = inf).
-        def body(st):
-            u, f, jac, r, alpha, a, lam, u_try, it, _ = st
+        def step(s: IterationState):
+            u, f, jac, r, alpha, a, lam, u_try = s.x
+            it = s.i
             jac_t, (r_t, alpha_t, a_t) = jax.jacfwd(resid_aux, has_aux=True)(u_try)
             f_t = 0.5 * r_t @ r_t
             ok = jnp.isfinite(f_t) & (f_t < f)
@@ -198,10 +200,7 @@ def _stage1_core(dt, rate, il, j0, j1, w, y, weight, starts, *, n, alpha_bounds,
             damp = lam * (jnp.diag(h) + 1e-9 * jnp.trace(h) / n + 1e-30)
             u_try = u - jnp.linalg.solve(h + jnp.diag(damp), g)
             done = small | (lam > 1e12) | (jnp.max(jnp.abs(g)) <= 1e-14 * (1.0 + f))
-            return u, f, jac, r, alpha, a, lam, u_try, it + 1, done
-
-        def cond(st):
-            return (~st[-1]) & (st[-2] < max_iter + 1)
+            return (u, f, jac, r, alpha, a, lam, u_try), done, True, s.info
 
         m = yw.shape[0]
         init = (
@@ -213,11 +212,10 @@ def _stage1_core(dt, rate, il, j0, j1, w, y, weight, starts, *, n, alpha_bounds,
             jnp.zeros(n),
             jnp.asarray(1e-3),
             u0,
-            jnp.asarray(0),
-            jnp.asarray(False),
         )
-        _, f, _, r, alpha, a, _, _, it, _ = jax.lax.while_loop(cond, body, init)
-        return f, r, alpha, a, it - 1
+        c = iterate(step, init, (), max_iter + 1)
+        _, f, _, r, alpha, a, _, _ = c.x
+        return f, r, alpha, a, c.i - 1
 
     f, r, alpha, a, it = jax.vmap(lm)(unconstrained(bounds, _rates_inverse(starts)))
     best = jnp.argmin(jnp.where(jnp.isfinite(f), f, jnp.inf))

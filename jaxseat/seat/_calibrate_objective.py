@@ -37,7 +37,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from ..engine import G, solve_small
+from ..engine import G, IterationState, iterate, solve_small
 from ..foam import tangent_modulus
 from ._calibrate_parameters import OUTPUT_INDEX, PeakTarget, apply_parameters
 from ._model import Equilibrium, SeatOccupant, reduced_eigen
@@ -241,12 +241,12 @@ def locate_peak(
     frozen = jax.lax.stop_gradient(pieces)
     ell = _log_power(model, frozen, index, accel)
 
-    def newton(_, ff):
-        g, hh = _derivs(ell, ff)
+    def newton(s: IterationState):
+        g, hh = _derivs(ell, s.x)
         raw = jnp.where(hh < 0, -g / jnp.where(hh < 0, hh, -1.0), 0.0)
-        return ff + h * jnp.tanh(raw / h)
+        return s.x + h * jnp.tanh(raw / h), False, True, s.info
 
-    f = jax.lax.stop_gradient(jax.lax.fori_loop(0, refine_iterations, newton, f))
+    f = jax.lax.stop_gradient(iterate(newton, f, (), refine_iterations, fixed=True).x)
     ell_live = _log_power(model, pieces, index, accel)
     value, g_live = jax.jvp(ell_live, (f,), (jnp.ones_like(f),))
     _, hh = _derivs(ell, f)

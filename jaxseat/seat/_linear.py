@@ -11,7 +11,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
-from ..engine import lu_factor, lu_solve, solve_small
+from ..engine import IterationState, iterate, lu_factor, lu_solve, solve_small
 from ..foam import prony_rate
 
 
@@ -88,11 +88,11 @@ class SeatLinearization(eqx.Module):
         x0 = jnp.concatenate([q0, jnp.atleast_1d(lam0)])
         n = self.newton_iterations if iterations is None else iterations
 
-        def step(_, x):
-            jac, r = jax.jacfwd(lambda z: (self.static_residual(z),) * 2, has_aux=True)(x)
-            return x - solve_small(jac, r)
+        def step(s: IterationState):
+            jac, r = jax.jacfwd(lambda z: (self.static_residual(z),) * 2, has_aux=True)(s.x)
+            return s.x - solve_small(jac, r), False, True, s.info
 
-        x = jax.lax.fori_loop(0, n, step, x0)
+        x = iterate(step, x0, (), n, fixed=True).x  # n steps: reverse-mode differentiable
         r = self.static_residual(x)
         return Equilibrium(
             q=x[:nq],

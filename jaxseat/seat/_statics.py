@@ -25,7 +25,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from ..engine import solve_small
+from ..engine import IterationState, iterate, solve_small
 from ..foam import FoamParams, elastic_stress
 from ._linear import RESIDUAL_RTOL
 from ._model import Equilibrium, SeatOccupant, reduced_eigen
@@ -413,10 +413,10 @@ def storage_natural_frequencies(model: SeatOccupant, eq: Equilibrium, iterations
     f0, _ = model.modes(eq, 0.0)
 
     def one(k):
-        def body(_, f):
-            e1, _ = storage_loss_modulus(model.foam, 2 * jnp.pi * f)
-            return model.modes(eq, model.viscoelastic * e1)[0][k]
+        def step(s: IterationState):
+            e1, _ = storage_loss_modulus(model.foam, 2 * jnp.pi * s.x)
+            return model.modes(eq, model.viscoelastic * e1)[0][k], False, True, s.info
 
-        return jax.lax.fori_loop(0, iterations, body, f0[k])
+        return iterate(step, f0[k], (), iterations, fixed=True).x
 
     return jnp.stack([one(k) for k in range(f0.shape[0])])
