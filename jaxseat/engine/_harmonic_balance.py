@@ -40,7 +40,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float, Int
 
 from ._hb_form import balance_problem, physical_state
-from ._hb_linalg import Basis, basis, coupling, dense_jacobian, factor, hill_multipliers, solve
+from ._hb_linalg import Basis, Factorization, basis, coupling, dense_jacobian, factor, hill_multipliers, solve
 from ._iterate import IterationState, iterate, zeros_like_output
 from ._model import Harmonic, SteadyStateModel, field, field_jacobian
 from ._model import outputs as model_outputs
@@ -137,7 +137,7 @@ class BalanceStep(eqx.Module):
         r: the relative residual there (``relative_residual``: the ``hb_residual``).
     """
 
-    fac: dict
+    fac: Factorization
     sig: Float[Array, " n"]
     r: Float[Array, ""]
 
@@ -302,7 +302,7 @@ def balance_solve(
         y_s = jnp.where(origin[k] == 0, start_c, jnp.where(origin[k] == 1, y_const, c.last.x))
         y_s = jnp.where(jnp.all(jnp.isfinite(y_s)), y_s, y_const)
         r = attempt(y_s, levels[k])
-        good = r.done & r.ok & (r.info.fac["sign"] > 0) & counts[k]
+        good = r.done & r.ok & (r.info.fac.sign > 0) & counts[k]
         # The first converged full-level orbit (maybe a saddle) is kept if nothing better follows.
         keep = c.best.done | ~(counts[k] & r.done & r.ok)
         best = jax.tree.map(lambda old, new: jnp.where(keep, old, new), c.best, r)

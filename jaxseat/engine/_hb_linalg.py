@@ -140,7 +140,24 @@ def _lu_sign(lu) -> Array:
     return sign * jnp.prod(jnp.sign(jnp.diagonal(mat)))
 
 
-def factor(cpl, b: Basis, omega, structure: tuple[int, int], sig):
+class Factorization(eqx.Module):
+    """The Newton system's factorization from ``factor``: ``sign`` = sign det J and the LU
+    factors of the path taken (the others None). Dense path: ``lu`` of S⁻¹ J S, ``sig`` = S.
+    Structured path: ``lu_s`` per internal state, the elimination blocks ``x``, ``jvs``, ``kv``,
+    ``jqq``, ``lu`` of the reduced kinematic system, and ``omega`` (rad/s)."""
+
+    sign: Array
+    lu: tuple
+    sig: Array | None = None
+    lu_s: tuple | None = None
+    x: Array | None = None
+    jvs: Array | None = None
+    kv: Array | None = None
+    jqq: Array | None = None
+    omega: Array | None = None
+
+
+def factor(cpl, b: Basis, omega, structure: tuple[int, int], sig) -> Factorization:
     """Factorize the Newton system. Dense path (structure (0, 0)): LU of S⁻¹ J S with S the state
     sizes ``sig`` (rows and columns on the same footing). Structured path: see module docstring.
     ``sign`` is sign det J (saddle test, module docstring)."""
@@ -150,7 +167,7 @@ def factor(cpl, b: Basis, omega, structure: tuple[int, int], sig):
         s = jnp.tile(sig, m)
         js, _ = _pin(dense_jacobian(cpl, b, omega) * s[None, :] / s[:, None])
         lu = lu_factor(js)
-        return dict(lu=lu, sig=sig, sign=_lu_sign(lu))
+        return Factorization(sign=_lu_sign(lu), lu=lu, sig=sig)
     q, v, sl = slice(0, nq), slice(nq, 2 * nq), slice(2 * nq, n)
     c = -cpl / omega
     eye_m = jnp.eye(m, dtype=cpl.dtype)
@@ -176,25 +193,28 @@ def factor(cpl, b: Basis, omega, structure: tuple[int, int], sig):
     kv = jvv - jx[:, :, nq:].reshape(m * nq, m * nq)
     kred = kq + omega * kv @ jqq
     lu = lu_factor(kred)
-    return dict(lu_s=lu_s, x=x, jvs=jvs4, kv=kv, jqq=jqq, lu=lu, omega=omega, sign=sign_s * _lu_sign(lu))
+    sign = sign_s * _lu_sign(lu)
+    return Factorization(sign=sign, lu=lu, lu_s=lu_s, x=x, jvs=jvs4, kv=kv, jqq=jqq, omega=omega)
 
 
-def solve(fac, r: Float[Array, "M n"], b: Basis, structure: tuple[int, int]) -> Float[Array, "M n"]:
+def solve(
+    fac: Factorization, r: Float[Array, "M n"], b: Basis, structure: tuple[int, int]
+) -> Float[Array, "M n"]:
     """Newton step Δ with J Δ = −R, from ``factor``'s factorization."""
     m, n = r.shape
     nq, ns = structure
     if nq == 0:
-        sig = fac["sig"]
-        return lu_solve(fac["lu"], -(r / sig).ravel()).reshape(m, n) * sig
-    omega = fac["omega"]
+        sig = fac.sig
+        return lu_solve(fac.lu, -(r / sig).ravel()).reshape(m, n) * sig
+    omega = fac.omega
     rq, rv, rs = r[:, :nq], r[:, nq : 2 * nq], r[:, 2 * nq :]
-    zs = jax.vmap(lu_solve)(fac["lu_s"], rs.T)  # (ns, M)
-    rv_hat = rv.ravel() - jnp.einsum("rki,ik->r", fac["jvs"], zs)
-    rhs = -rv_hat - omega * fac["kv"] @ rq.ravel()
-    dq = lu_solve(fac["lu"], rhs).reshape(m, nq)
-    dv = omega * ((fac["jqq"] @ dq.ravel()).reshape(m, nq) + rq)
+    zs = jax.vmap(lu_solve)(fac.lu_s, rs.T)  # (ns, M)
+    rv_hat = rv.ravel() - jnp.einsum("rki,ik->r", fac.jvs, zs)
+    rhs = -rv_hat - omega * fac.kv @ rq.ravel()
+    dq = lu_solve(fac.lu, rhs).reshape(m, nq)
+    dv = omega * ((fac.jqq @ dq.ravel()).reshape(m, nq) + rq)
     dqv = jnp.concatenate([dq, dv], axis=1)  # (M, 2nq) as (l, b)
-    ds = -(zs + jnp.einsum("iklb,lb->ik", fac["x"], dqv))  # (ns, M)
+    ds = -(zs + jnp.einsum("iklb,lb->ik", fac.x, dqv))  # (ns, M)
     return jnp.concatenate([dq, dv, ds.T], axis=1)
 
 

@@ -1,7 +1,8 @@
-"""The engine's one iteration loop: a ``lax.while_loop`` over a method's step, with typed state,
+"""The package's one iteration loop: a ``lax.while_loop`` over a method's step, with typed state,
 so every iterative solve (shooting's Newton and Broyden updates, the balance's damped Newton, both
-continuation correctors, the transient method's windows) shares one loop, one stop rule and one
-iteration count.
+continuation correctors, the transient method's windows; outside the engine the seat's statics,
+its calibration's peak refinement and the foam identification) shares one loop, one stop rule and
+one iteration count.
 
 A method supplies only its step (linearize, solve, test): shooting's least-squares step on the
 period map (or a Broyden secant update), the balance's damped step with its factorized Jacobian,
@@ -9,12 +10,13 @@ a corrector's bordered step, one more transient window. The loop stops at the fi
 step's convergence test passed, the step failed (a failed integration, a non-finite iterate), or
 ``max_iterations``.
 
-Why not ``optimistix.Newton``: each method's linear solve is its own (least squares through the
-neutral directions of inert states, the balance's block elimination with its sign of det J, the
-bordered arclength system), as are its convergence tests (per state, scaled by the orbit); the
-callers reuse what the last step factorized (the monodromy for Floquet multipliers, the
-factorization for the implicit-function step and the tangent). Passing those through optimistix's
-solver state would keep its loop and little else.
+Why not ``optimistix.Newton``: the balance's step is its block-eliminated factorization (whose
+sign of det J is the saddle test), a corrector's its bordered system (whose last factorization
+gives the tangent), the transient's a fixed-point update; the tests are on the residual against
+the integrator's noise floor, not on the step. ``benchmarks/newton.py`` measures shooting alone:
+there ``optimistix.Newton`` with an SVD solve and a tolerance matched to the integrator does as
+well, with LU it gives NaN on the elastic block's singular M − I, and with a tight step tolerance
+it runs to ``max_steps``.
 """
 
 from __future__ import annotations
