@@ -120,3 +120,21 @@ def test_march_follows_an_s_curve_through_both_folds():
     fold_f = 2.0 + np.asarray([-1.0, 1.0]) * 2.0 / (3.0 * math.sqrt(3.0))
     np.testing.assert_allclose(folds, fold_f, atol=2e-3)
     assert not np.isfinite(np.asarray(c.points.u)[n:]).any()  # buffers past the end stay NaN
+
+
+def test_fixed_count_takes_every_step_and_is_reverse_differentiable():
+    """``fixed=True``: exactly n steps (no stopping rule), and ``jax.grad`` through them equals
+    the closed form d√a/da = 1/(2√a); the stopping loop is forward-mode only."""
+
+    def root(a, fixed):
+        def step(s: IterationState):
+            return s.x - (s.x * s.x - a) / (2.0 * s.x), jnp.asarray(False), jnp.asarray(True), s.info
+
+        return iterate(step, jnp.asarray(1.0), (), 9, fixed=fixed)
+
+    c = root(2.0, True)
+    assert int(c.i) == 9 and float(c.x) == pytest.approx(math.sqrt(2.0), rel=1e-15)
+    g = jax.grad(lambda a: root(a, True).x)(3.0)
+    assert float(g) == pytest.approx(0.5 / math.sqrt(3.0), rel=1e-12)
+    with pytest.raises(ValueError, match="[Rr]everse-mode"):
+        jax.grad(lambda a: root(a, False).x)(3.0)

@@ -54,7 +54,7 @@ class Corrector(eqx.Module):
 
 
 class Points(eqx.Module):
-    """The march's buffers, P = ``max_points`` entries, filled up to ``n``."""
+    """The march's buffers, P = ``max_points`` entries, the first ``March.k`` of them filled."""
 
     u: PyTree
     s: Float[Array, " P"]

@@ -144,7 +144,7 @@ class BalanceStep(eqx.Module):
 
 def newton_step(model, drive, aux, y, y_eq, b: Basis, hb, atol, structure):
     """One damped Newton iteration on the balance at ``y`` (M, n), no parameter tangents, in the
-    step form of ``newton``: (the next iterate (``y`` itself where it already passes the
+    step form of ``iterate``: (the next iterate (``y`` itself where it already passes the
     convergence test), that test, finiteness, the ``BalanceStep`` at ``y``)."""
     tol = newton_tol(hb, y.dtype)
     omega = drive.omega

@@ -72,9 +72,9 @@ def iterate(
             ends the loop before it starts).
         count_converged: count the iteration that only finds ``done`` (True: every linearization
             counts; False: only the steps taken).
-        fixed: run ``max_iterations`` (a Python int) loop bodies in a ``fori_loop``, each one
-            leaving the state as it is once the loop would have stopped: reverse-mode
-            differentiable (a ``while_loop`` is not), at the cost of the skipped bodies' work.
+        fixed: take exactly ``max_iterations`` steps in a ``fori_loop``, with no stopping rule
+            (``done`` and ``ok`` are recorded, not acted on): a fixed-count iteration, reverse-mode
+            differentiable (a ``while_loop`` is not).
     """
     dt = jnp.int32
 
@@ -94,12 +94,7 @@ def iterate(
         info=info0,
     )
     if fixed:
-
-        def masked(_, s: IterationState) -> IterationState:
-            go = cond(s)
-            return jax.tree.map(lambda new, old: jnp.where(go, new, old), body(s), s)
-
-        return jax.lax.fori_loop(0, max_iterations, masked, init)
+        return jax.lax.fori_loop(0, max_iterations, lambda _, s: body(s), init)
     return jax.lax.while_loop(cond, body, init)
 
 
