@@ -59,7 +59,6 @@ from .setups import load_config as load_config
 
 __all__ = [
     "run",
-    "DIRECTIONS",
     "Branch",
     "ContinuationSettings",
     "G",
@@ -81,7 +80,6 @@ __all__ = [
     "steady_state",
     "sweep",
     "sweep_grid",
-    "CyclicTest",
     "FoamParams",
     "cyclic_test",
     "elastic_stress",

@@ -357,7 +357,7 @@ def test_each_public_name_is_exported_once():
     bad = _public_api(_inits())
     assert not bad, "public API:\n" + "\n".join(bad)
     total = sum(len(_all_of(t)) for t in _inits().values())
-    assert total <= 183, f"{total} public names: the count only goes down (issue target 150)"
+    assert total <= 150, f"{total} public names: the count only goes down (issue target 150)"
 
 
 def test_the_public_api_check_finds_a_name_exported_twice():

@@ -23,8 +23,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from jaxseat import table1
 from jaxseat.analyses import peak_frequency
-from jaxseat.foam import TABLE1_A
 from jaxseat.identification import OptimizerSettings, build_problem, minimize
 from jaxseat.setups import load_config
 
@@ -56,7 +56,7 @@ def variant_config(variant: str, damping: float = 10.0, a_scale: float = 1.0) ->
         "run": {"progress": False},
     }
     if a_scale != 1.0:
-        cfg["foam"] = {"a": [a * a_scale for a in TABLE1_A]}
+        cfg["foam"] = {"a": [float(a) * a_scale for a in np.asarray(table1().a)]}
     return cfg
 
 

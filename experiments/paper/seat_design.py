@@ -37,6 +37,7 @@ import xarray as xr
 from jaxtyping import Array, Float
 from scipy import stats
 
+from jaxseat import table1
 from jaxseat.analyses import linear_seat_value, linearization, run, transmissibility
 from jaxseat.comfort import (
     DEFAULT_BAND,
@@ -45,7 +46,6 @@ from jaxseat.comfort import (
     input_spectrum,
     road_time_psd,
 )
-from jaxseat.foam import TABLE1_A, TABLE1_K
 from jaxseat.identification import (
     Bounded,
     OptimizerSettings,
@@ -253,8 +253,8 @@ def ride_config(theta, name: str, seeds, duration: float, fs: float, base_foam=N
     """The ``analysis.kind = "ride"`` config of design θ under input ``name`` (an EM class or
     ``road_<class>_<km/h>``; one run, seeds a grid; ``scale``: the level, a list makes it a grid
     dimension)."""
-    k = np.asarray(TABLE1_K if base_foam is None else base_foam.k)
-    a = np.asarray(TABLE1_A if base_foam is None else base_foam.a)
+    foam = table1() if base_foam is None else base_foam
+    k, a = np.asarray(foam.k), np.asarray(foam.a)
     if name in INPUT_CLASSES:
         exc = {"kind": "spectrum", "spectrum": name}
     else:

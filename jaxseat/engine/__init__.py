@@ -53,9 +53,7 @@ from ._sweep import sweep_grid as sweep_grid
 __all__ = [
     "grid_order",
     "Progress",
-    "TqdmProgress",
     "grid_sharding",
-    "shard_leading",
     "SampledSignal",
     "SOLVERS",
 ]

@@ -22,4 +22,4 @@ from ._law import table1 as table1
 from ._law import tangent_modulus as tangent_modulus
 from ._law import total_stress as total_stress
 
-__all__ = ["find_cycles", "TABLE1_A", "TABLE1_K"]
+__all__ = ["find_cycles"]

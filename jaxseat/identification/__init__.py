@@ -29,16 +29,12 @@ from ._transforms import physical as physical
 from ._transforms import unconstrained as unconstrained
 
 __all__ = [
-    "fit_metrics",
     "OptimizerSettings",
     "drive",
     "build_problem",
-    "FoamFit",
     "two_stage_fit",
-    "joint_refine",
     "prony_states",
     "stress_prediction",
-    "predict",
     "minimize",
     "Bounded",
     "physical",

@@ -49,19 +49,15 @@ from ._signal_data import resample as resample
 from ._signal_data import write_signal_csv as write_signal_csv
 
 __all__ = [
-    "read_biodynamic_csv",
     "read_biodynamic_data",
     "read_uff58",
     "reference_data_path",
     "write_biodynamic_csv",
     "write_uff58",
     "Key",
-    "RunSpec",
-    "CyclicDataError",
     "read_cyclic_csv",
     "write_cyclic_csv",
     "write_foam_toml",
-    "read_frf_csv",
     "read_frf_data",
     "table_from_dataset",
     "write_frf_csv",

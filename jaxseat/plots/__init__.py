@@ -31,15 +31,7 @@ from ._transient import plot_transient as plot_transient
 __all__ = [
     "plot_branch",
     "sweep_jumps",
-    "plot_fit",
     "plot_sdof_fit",
-    "plot_cyclic",
-    "plot_foam_fit",
-    "plot_human_on_seat",
-    "plot_modes",
-    "plot_response_panels",
     "plot_result",
     "plot_seat_design",
-    "plot_ride",
-    "plot_transient",
 ]

@@ -24,4 +24,4 @@ from ._registry import register_setup as register_setup
 from ._registry import setup_names as setup_names
 from ._tables import schema_tables as schema_tables
 
-__all__ = ["Address", "Setup", "foam_from_spec", "register_setup"]
+__all__ = ["Address", "Setup", "register_setup"]

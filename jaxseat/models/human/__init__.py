@@ -11,4 +11,4 @@ from ._softening import SOFT_JOINTS as SOFT_JOINTS
 from ._softening import SOFTENING_PRESET as SOFTENING_PRESET
 from ._softening import quasi_static_force as quasi_static_force
 
-__all__ = ["PRESET", "SeatedHuman", "scaled_human", "SOFTENING_PRESET"]
+__all__ = ["SeatedHuman", "SOFTENING_PRESET"]
