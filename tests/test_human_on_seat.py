@@ -182,12 +182,10 @@ def test_reproduce_writes_the_person_on_the_calibrated_seat(tmp_path):
     from jaxseat.reproduce import reproduce_human_seat
 
     s = reproduce_human_seat(tmp_path, progress=False)
-    for name in ("human_on_seat.png", "human_on_seat.nc", "human_on_seat.md"):
+    for name in ("human_on_seat.png", "human_on_seat.nc"):
         assert (tmp_path / name).stat().st_size > 0
     h, m = s["person"], s["mannequin"]
     assert s["supported_mass_kg"] == pytest.approx(59.93, abs=0.01)
     assert 3.5 <= h["hpoint_transmissibility_peak"]["freq_hz"] <= 5.0  # Giacomin & Gallo's typical range
     assert m["hpoint_transmissibility_peak"]["freq_hz"] == pytest.approx(10.75, abs=0.1)  # the calibration
     assert m["SEAT"]["EM6"] > 4.0 > 1.2 > h["SEAT"]["EM6"]
-    table = (tmp_path / "human_on_seat.md").read_text()
-    assert "Fairley & Griffin 1989" in table and "Giacomin & Gallo 2003" in table

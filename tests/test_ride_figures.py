@@ -114,8 +114,14 @@ def test_ride_figures_draw_from_small_datasets(tmp_path):
 # functions themselves are covered by test_ride_figures_draw_from_small_datasets
 def test_reproduce_ride_runs_on_a_tiny_grid(tmp_path):
     from jaxseat.reproduce._ride import reproduce_ride
+    from jaxseat.seat import default_seat
 
-    out = reproduce_ride(tmp_path, progress=False, thickness_mm=(47.5, 52.5))
+    _, q = default_seat()  # settled
+    _, q_newton = default_seat(q + np.array([2e-4, -2e-4, 2e-3, -2e-3, 2e-3]))  # Newton from near it
+    assert np.allclose(q_newton, q, rtol=0, atol=1e-9)
+    names = ("xi_m", "zeta_m", "theta1_deg", "theta2_deg", "theta3_deg")
+    q_seat = dict(zip(names, [*q[:2], *np.rad2deg(q[2:])], strict=True))  # as in summary.json
+    out = reproduce_ride(tmp_path, progress=False, q_seat=q_seat, thickness_mm=(47.5, 52.5))
     assert set(out["seat_vs_thickness"]) == {"47.5mm", "50mm", "52.5mm"}  # the default is always in
     assert all(v is not None and 1.0 < v < 10.0 for v in out["seat_vs_thickness"].values())  # all converge
     assert 1.0 < out["em6_seat_linear_SEAT_seed0"] < 10.0

@@ -1,15 +1,6 @@
-"""The foam law and foam-block part of the seed paper's figures (Figs. 1, 6, 7, 8(a–c), 9(a–d)).
-
-``reproduce_foam_block`` writes, per figure, a PNG, the NetCDF data behind it and the resolved
-TOML config of the run that produced it. Each run is a shipped config (``configs/fig01_cyclic``,
-``foam_natural_frequency``, ``foam_frf_elastic``, ``foam_frf_viscoelastic``,
-``foam_continuation``; their comments give the choices, such as the damper c) through
-``jaxseat.run``. Figs. 8 and 9 come in both foam modes (see the docs: model/foam): ``elastic``
-(the Table 1 polynomial plus a linear damper, the model whose curves match the paper's, also at
-the project's default c) and ``viscoelastic`` (the two Prony terms on). Figs. 6 and 7 show both
-modes in one figure each. This module does not change JAX's global configuration; the CLI enables
-float64 before calling it.
-"""
+"""The foam-law and foam-block figures (Figs. 1, 6, 7, 8(a–c), 9(a–d), the Fig. 8 (c) branch):
+PNG, the NetCDF slice behind it and the resolved config of its shipped run (``configs/``), in
+both foam modes (elastic + damper, viscoelastic), and their key numbers."""
 
 from __future__ import annotations
 
@@ -125,10 +116,6 @@ def measure_response(ds: xr.Dataset) -> dict:
 Log = Callable[[str, float], None]
 
 
-def _panel_title(letter: str, text: str) -> str:
-    return f"({letter}) {text}"
-
-
 def _fig1(outdir: Path, summary: dict, log: Log) -> None:
     """Fig. 1: the Table 1 foam law in the paper's cyclic test (3 cycles, 0.0043 1/s, to 66.7 %)."""
     t0 = time.perf_counter()
@@ -206,7 +193,7 @@ def _figs8_9_variant(d: xr.Dataset, tag: str, c: float, mode_label: str, fn_mode
     write_dataset(d8, outdir / f"fig08_{tag}", f"mass = 2.5 kg, damping = {c:g} N s/m")
     f25 = float(fn_mode.sel(mass=2.5))
     panels = [
-        (_panel_title(letter, f"2.5 kg, {g:g} g"), d8.sel(accel_g=g), f25)
+        (f"({letter}) 2.5 kg, {g:g} g", d8.sel(accel_g=g), f25)
         for letter, g in zip("abc", LEVELS, strict=True)
     ]
     fn_label = f"linearized f_n ({f_form})"
@@ -220,7 +207,7 @@ def _figs8_9_variant(d: xr.Dataset, tag: str, c: float, mode_label: str, fn_mode
     d9 = d.sel(accel_g=0.2)
     write_dataset(d9, outdir / f"fig09_{tag}", f"accel_g = 0.2, damping = {c:g} N s/m")
     panels = [
-        (_panel_title(letter, f"{m:g} kg, 0.2 g"), d9.sel(mass=m), float(fn_mode.sel(mass=m)))
+        (f"({letter}) {m:g} kg, 0.2 g", d9.sel(mass=m), float(fn_mode.sel(mass=m)))
         for letter, m in zip("abcd", MASSES, strict=True)
     ]
     plots.plot_response_panels(

@@ -1,20 +1,12 @@
-"""The fitted person on the calibrated seat, beside the mannequin the seat was calibrated with.
-
-The run of ``configs/examples/seat_frf_calibrated.toml`` (geometry fitted so that the mannequin's
-H-point response peaks at the paper's frequencies) with ``analysis.kind = "seated_person"``: the
-seat linearized about its static equilibrium with the mannequin, its dynamic stiffness at the
-H-point carrying the fitted person, scaled to the mannequin's supported mass so that the foam sits
-at the same preload. Written: ``human_on_seat.png`` (H-point and floor-to-head transmissibility,
-normalized apparent mass, SEAT), ``human_on_seat.nc`` and the table ``human_on_seat.md`` with the
-published figures it is compared with (``templates/human_on_seat.md``).
-"""
+"""The fitted person on the calibrated seat, beside the mannequin the seat was calibrated with:
+``configs/examples/seat_frf_calibrated.toml`` run as ``analysis.kind = "seated_person"``
+(``human_on_seat.png``, ``.nc``; the docs set the numbers beside published figures)."""
 
 from __future__ import annotations
 
 import time
 import tomllib
 from pathlib import Path
-from string import Template
 
 import numpy as np
 import xarray as xr
@@ -25,8 +17,6 @@ from ..io import reference_data_path, to_netcdf
 from ._common import logger, rounded
 
 CALIBRATED_CONFIG = Path(__file__).resolve().parents[2] / "configs" / "examples" / "seat_frf_calibrated.toml"
-# the table's text, with the published figures it sets beside the model (each with its source)
-TABLE = Path(__file__).resolve().parent / "templates" / "human_on_seat.md"
 
 
 def human_seat_config(path: Path = CALIBRATED_CONFIG) -> dict:
@@ -75,26 +65,8 @@ def human_seat_summary(ds: xr.Dataset) -> dict:
     return out
 
 
-def human_seat_table(summary: dict) -> str:
-    """Markdown table (``templates/human_on_seat.md``): mannequin, person and published figures."""
-    m, h = summary["mannequin"], summary["person"]
-    cells = {
-        "supported_mass": f"{summary['supported_mass_kg']:.2f}",
-        "body_mass": f"{summary['person_body_mass_kg']:.1f}",
-    }
-    for who, e in (("mannequin", m), ("person", h)):
-        for key, name in (("hpoint", "hpoint_transmissibility"), ("head", "head_transmissibility"),
-                          ("nam", "normalized_apparent_mass")):  # fmt: skip
-            cells[f"{who}_{key}"] = (
-                f"{e[name + '_peak']['value']:.2f} at {e[name + '_peak']['freq_hz']:.2f} Hz"
-            )
-        cells[f"{who}_mean"] = f"{e['mean_hpoint_transmissibility_1_60hz']:.2f}"
-    rows = (f"\n| SEAT (Wk), {k} | {m['SEAT'][k]:.2f} | {h['SEAT'][k]:.2f} |  |" for k in m["SEAT"])
-    return Template(TABLE.read_text(encoding="utf-8")).substitute(cells, seat_rows="".join(rows))
-
-
 def reproduce_human_seat(outdir: Path, progress: bool = True) -> dict:
-    """Write ``human_on_seat.png``/``.nc``/``.md`` into ``outdir``; return the key numbers."""
+    """Write ``human_on_seat.png`` and ``.nc`` into ``outdir``; return the key numbers."""
     outdir = Path(outdir)
     log = logger(progress)
     t0 = time.perf_counter()
@@ -104,7 +76,6 @@ def reproduce_human_seat(outdir: Path, progress: bool = True) -> dict:
     summary = human_seat_summary(ds)
     target = reference_data_path("fairley_griffin_1989_normalized_apparent_mass")
     plots.plot_human_on_seat(ds, outdir / "human_on_seat.png", reference=target)
-    (outdir / "human_on_seat.md").write_text(human_seat_table(summary))
     summary["wall_time_s"] = rounded(time.perf_counter() - t0)
-    log("human_on_seat.png, human_on_seat.md", t0)
+    log("human_on_seat.png", t0)
     return summary

@@ -1,16 +1,8 @@
-"""``jaxseat reproduce``: every figure of the seed paper, and the identification experiments.
-
-``reproduce`` writes the foam-law and foam-block figures (``_foam_block``), the seat
-figures (``_seat``), the ride figures (``_ride``), the person on the calibrated seat
-(``_human_seat``) and, with ``with_fits``, the identification experiments (the scripts'
-``experiments/paper/fits.py``, through ``_fits``) into one directory, with the key numbers of all
-of them in ``summary.json``.
-
-With ``jobs > 1`` the independent parts run in that many worker processes (spawned, each with
-this process's JAX settings): the foam block, the seat figures, the seat's transient spot check
-and the fits at once, the ride figures once the seat's equilibrium and sweeps are written. Each
-part computes exactly what it computes in one process, so the numbers do not depend on ``jobs``.
-"""
+"""``jaxseat reproduce``: the seed paper's figures (foam block, seat, rides, the person on the
+seat) and, with ``with_fits``, the identification experiments of ``experiments/paper``, with their
+key numbers in ``summary.json``. With ``jobs > 1`` the independent parts run in spawned worker
+processes that take over this process's JAX settings; each part computes what it computes alone,
+so the numbers do not depend on ``jobs``."""
 
 from __future__ import annotations
 

@@ -1,25 +1,13 @@
-"""Ride-comfort figures of ``jaxseat reproduce`` (cheap: the spectral shortcut and closed forms).
-
-- ``ride_weightings.png``: |W(f)| of Wb, Wc, Wd, We, Wf, Wj, Wk;
-- ``ride_em6_seat.png``: an EM6 ride of the default seat (one seed, 20 s at 200 Hz): floor and
-  H-point Wk-weighted accelerations and their 1 s running r.m.s.; the seat record is the periodic
-  response of the seat linearized about its static equilibrium (at the full EM6 level the nonlinear
-  ride reads a higher SEAT: see the time-domain points and the seat design);
-- ``ride_seat_vs_thickness.png``: SEAT (EM6) against the cushion foam thickness, 30-100 mm: the
-  equilibria by Newton continuation from the default 50 mm outward (one ``lax.scan`` each way), the
-  transmissibilities vmapped over the grid, all in one compiled call; nonlinear time-domain rides
-  at ``time_points`` thicknesses (none by default: ``--with-fits`` adds 30, 50 and 80 mm);
-- ``ride_apparent_mass.png`` and ``ride_resonance_vs_level.png``: the normalized apparent mass per
-  level and its resonance against the excitation level, from the foam-block (Fig. 8, 2.5 kg, both
-  foam modes) and seat (Fig. 12) frequency responses already written.
-"""
+"""The ride-comfort figures: the ISO 2631-1 weightings, an EM6 ride of the linearized default
+seat, SEAT (EM6) against the cushion foam thickness (Newton continuation of the equilibria, the
+spectral shortcut; nonlinear rides at ``time_points``), and the apparent-mass resonance against
+the level from the foam-block and seat responses already written."""
 
 from __future__ import annotations
 
 import time
 from pathlib import Path
 
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -38,7 +26,7 @@ from ..comfort import (
 )
 from ..comfort import weighting as weighting_response
 from ..io import to_netcdf
-from ..seat import base_model_from_config, default_seat, thickness_response
+from ..seat import default_seat, thickness_response
 from ._common import logger, rounded
 
 RIDE_INPUT = "EM6"
@@ -62,19 +50,8 @@ def seat_at_equilibrium(q_seat: dict | None = None):
     ``seat.equilibrium.q``; None settles it, ~10-25 s)."""
     if q_seat is None:
         return default_seat()
-    base, _ = base_model_from_config()
-    q = np.array(
-        [q_seat["xi_m"], q_seat["zeta_m"]]
-        + [np.deg2rad(q_seat[f"theta{i}_deg"]) for i in (1, 2, 3)]
-    )  # fmt: skip
-    base = eqx.tree_at(lambda m: m.q_guess, base, jnp.asarray(q))
-    q = np.asarray(base.prepare().q)
-    return eqx.tree_at(lambda m: m.q_guess, base, jnp.asarray(q)), q
-
-
-def spectral_seat(trans: np.ndarray, f_hz: np.ndarray, psd: np.ndarray) -> np.ndarray:
-    """SEAT (1) of transmissibilities ``trans`` (..., F) under the floor PSD on the bins ``f_hz``."""
-    return np.asarray(spectral_seat_value(trans, f_hz, psd, "Wk"))
+    thetas = [np.deg2rad(q_seat[f"theta{i}_deg"]) for i in (1, 2, 3)]
+    return default_seat(np.array([q_seat["xi_m"], q_seat["zeta_m"], *thetas]))
 
 
 def ride_record_dataset(trans: np.ndarray, seed: int = 0) -> xr.Dataset:
@@ -107,7 +84,7 @@ def thickness_dataset(resp: xr.Dataset, time_points=(), time_seat=None) -> xr.Da
     ``time_points`` (mm)."""
     f = resp["freq_hz"].values
     psd = np.asarray(input_spectrum(RIDE_INPUT, f))
-    seat = spectral_seat(resp["transmissibility"].values, f, psd)
+    seat = np.asarray(spectral_seat_value(resp["transmissibility"].values, f, psd, "Wk"))
     res = resp["equilibrium_residual"].values
     seat = np.where(res < 1e-6, seat, np.nan)  # an unconverged equilibrium is not drawn
     ds = xr.Dataset(

@@ -1,18 +1,7 @@
-"""Regenerate the seat-occupant results of the seed paper (Figs. 10–12) and their statics.
-
-``reproduce_seat`` runs the default seat-occupant model (see the docs: model/seat) through the
-shipped configs: the static equilibrium (``configs/seat_equilibrium.toml``, ``seat_posture.png``),
-the undamped modes (``seat_modes.toml``, ``seat_modes.md``), the frequency response behind Figs.
-10 (H-point response at the first level), 11 (deflection shapes at its detected peaks) and 12
-(seat-to-head transmissibility) (``seat_frf.toml``) and its transient spot check
-(``seat_spot_check.toml``).
-
-Each figure gets the NetCDF slice behind it and the resolved config (TOML) beside it. The
-numbers that matter are returned (and merged into the ``summary.json`` of
-``jaxseat.reproduce.reproduce`` under ``"seat"``). Fig. 11 uses the peak frequencies this model
-gives, not the paper's 6.25 / 6.75 / 10.75 Hz: the seat geometry behind those is unpublished, and
-our defaults resonate lower (see the docs: model/seat).
-"""
+"""The seat-occupant figures (Figs. 10–12), its equilibrium, modes and a transient spot check of
+the harmonic-balance sweep, from the shipped configs, with their key numbers (``"seat"`` in
+``summary.json``). Fig. 11 shows this model's own peaks: the paper's seat geometry is unpublished
+(see the docs: model/seat)."""
 
 from __future__ import annotations
 
@@ -163,11 +152,6 @@ def measure_seat_response(fr: xr.Dataset, modes_hz) -> dict:
     return out
 
 
-def _fig11_freqs(fig10: dict) -> list[float]:
-    fs = sorted({p["freq_hz"] for v in ("hip_z", "hip_x") for p in fig10[v]["peaks_h1"]})
-    return fs
-
-
 # --- driver ------------------------------------------------------------------------------------
 def reproduce_seat(outdir: Path, progress: bool = True) -> dict:
     """Write Figs. 10–12, the equilibrium posture, the modes table and the transient spot check
@@ -241,7 +225,7 @@ def seat_figures(outdir: Path, progress: bool = True) -> tuple[dict, xr.Dataset]
     write_dataset(fr[hip + flags].sel(accel_g=g0), outdir / "fig10_hpoint_frf", f"accel_g = {g0:g}, H-point")
     seat.plot_fig10(fr, outdir / "fig10_hpoint_frf.png", accel_g=g0, modes_hz=modes_hz)
 
-    f11 = _fig11_freqs(resp[f"fig10_{g0:g}g"])
+    f11 = sorted({p["freq_hz"] for v in ("hip_z", "hip_x") for p in resp[f"fig10_{g0:g}g"][v]["peaks_h1"]})
     summary["fig11_freqs_hz"] = f11
     ods = ["point_motion", "point_motion_phase", "angle", "angle_phase", "base_amplitude"]
     sel11 = fr[ods + flags].sel(accel_g=g0).sel(freq_hz=f11)

@@ -29,10 +29,15 @@ def design_model(base: SeatOccupant, theta, q_guess) -> SeatOccupant:
     )
 
 
-def default_seat() -> tuple[SeatOccupant, np.ndarray]:
-    """The default seat-occupant model with ``q_guess`` at its settled equilibrium, and that q*."""
+def default_seat(q_start=None) -> tuple[SeatOccupant, np.ndarray]:
+    """The default seat-occupant model with ``q_guess`` at its equilibrium q*, and q*: settled
+    from the generic posture, or Newton's from ``q_start`` (m, m, rad, rad, rad; a known q*)."""
     base, _ = base_model_from_config()
-    q = np.asarray(settle_equilibrium(base).q)
+    if q_start is None:
+        q = np.asarray(settle_equilibrium(base).q)
+    else:
+        base = eqx.tree_at(lambda m: m.q_guess, base, jnp.asarray(q_start, dtype=float))
+        q = np.asarray(base.prepare().q)
     return eqx.tree_at(lambda m: m.q_guess, base, jnp.asarray(q)), q
 
 
