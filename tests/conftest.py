@@ -23,14 +23,32 @@ jax.config.update("jax_enable_x64", True)
 _CACHE_ENV = "JAXSEAT_TEST_XLA_CACHE"
 if os.environ.get(_CACHE_ENV) and os.environ.get("PYTEST_XDIST_WORKER"):
     jax.config.update("jax_compilation_cache_dir", os.environ[_CACHE_ENV])
+    # every program, not only those compiling > 1 s: a test's fresh jit of a program another test
+    # (or the other worker) compiled reads it back (measured: 349 -> 313 s with the line below)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
     # CLI subprocesses share it too (each starts cold, and many compile the same programs)
     os.environ["JAXSEAT_CACHE_DIR"] = os.environ[_CACHE_ENV]
 else:
     os.environ["JAXSEAT_CACHE_DIR"] = "off"
 
 
+def _selects_slow_tests(config) -> bool:
+    expr = config.option.markexpr or ""
+    return "slow" in expr and "not slow" not in expr
+
+
 def pytest_configure(config):
-    """On the xdist controller: a fresh cache directory for the workers of this run."""
+    """XLA optimizations mostly off for the default run, on for the slow tests; and on the xdist
+    controller, a fresh cache directory for the workers of this run.
+
+    The default run is mostly compiling, and XLA's optimizations cost more there than they save
+    (measured: 468 -> 349 s on 2 cores). The programs compute the same thing: values differ from
+    the optimized programs' by rounding, about 1e-12 relative (sweeps by all three solvers, the
+    seat's equilibrium), far inside every tolerance here. The slow tests run the programs as users
+    do, optimized, so both builds are tested."""
+    if not _selects_slow_tests(config):
+        jax.config.update("jax_disable_most_optimizations", True)
+        os.environ["JAX_DISABLE_MOST_OPTIMIZATIONS"] = "1"  # the CLI tests' subprocesses too
     if not hasattr(config, "workerinput") and getattr(config.option, "numprocesses", None):
         os.environ[_CACHE_ENV] = config._jaxseat_xla_cache = tempfile.mkdtemp(prefix="jaxseat-xla-")
 
