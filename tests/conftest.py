@@ -43,9 +43,10 @@ def pytest_configure(config):
 
     The default run is mostly compiling, and XLA's optimizations cost more there than they save
     (measured: 468 -> 349 s on 2 cores). The programs compute the same thing: values differ from
-    the optimized programs' by rounding, about 1e-12 relative (sweeps by all three solvers, the
-    seat's equilibrium), far inside every tolerance here. The slow tests run the programs as users
-    do, optimized, so both builds are tested."""
+    the optimized programs' by rounding (coefficients and states within 8e-12), and adaptive
+    integrations within their tolerance, as a rounding change moves their steps (the seat's HB
+    verification period: 1.5e-5 in a Floquet multiplier); every tolerance here is wider. The slow
+    tests run the programs as users do, optimized, so both builds are tested."""
     if not _selects_slow_tests(config):
         jax.config.update("jax_disable_most_optimizations", True)
         os.environ["JAX_DISABLE_MOST_OPTIMIZATIONS"] = "1"  # the CLI tests' subprocesses too
