@@ -46,7 +46,9 @@ def pytest_configure(config):
     the optimized programs' by rounding (coefficients and states within 8e-12), and adaptive
     integrations within their tolerance, as a rounding change moves their steps (the seat's HB
     verification period: 1.5e-5 in a Floquet multiplier); every tolerance here is wider. The slow
-    tests run the programs as users do, optimized, so both builds are tested."""
+    tests run the programs as users do, optimized, so both builds are tested; they must:
+    unoptimized, the slow test of shooting's implicit derivative failed (reverse and forward mode
+    4 % apart)."""
     if not _selects_slow_tests(config):
         jax.config.update("jax_disable_most_optimizations", True)
         os.environ["JAX_DISABLE_MOST_OPTIMIZATIONS"] = "1"  # the CLI tests' subprocesses too

@@ -2,6 +2,7 @@
 responses and a hand-built system, limits, the fitted preset against the shipped published curves,
 recovery of known tissue parameters from synthetic data, and bad input."""
 
+import os
 import subprocess
 import sys
 
@@ -181,7 +182,8 @@ def test_jaxseat_fit_of_the_shipped_config_meets_the_targets_within_a_minute(tmp
         str(out),
         "--quiet",
     ]
-    p = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    env = {**os.environ, "JAX_DISABLE_MOST_OPTIMIZATIONS": "0"}  # timed: the build users run
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=300, env=env)
     assert p.returncode == 0, p.stderr[-2000:]
     assert out.exists() and out.with_suffix(".png").exists()
     report = __import__("json").loads(out.with_suffix(".json").read_text())
