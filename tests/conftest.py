@@ -23,9 +23,6 @@ jax.config.update("jax_enable_x64", True)
 _CACHE_ENV = "JAXSEAT_TEST_XLA_CACHE"
 if os.environ.get(_CACHE_ENV) and os.environ.get("PYTEST_XDIST_WORKER"):
     jax.config.update("jax_compilation_cache_dir", os.environ[_CACHE_ENV])
-    # every program, not only those compiling > 1 s: a test's fresh jit of a program another test
-    # (or the other worker) compiled reads it back (measured: 349 -> 313 s with the line below)
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
     # CLI subprocesses share it too (each starts cold, and many compile the same programs)
     os.environ["JAXSEAT_CACHE_DIR"] = os.environ[_CACHE_ENV]
 else:
@@ -51,6 +48,9 @@ def pytest_configure(config):
     4 % apart)."""
     if not _selects_slow_tests(config):
         jax.config.update("jax_disable_most_optimizations", True)
+        # every program, not only those compiling > 1 s: a test's fresh jit of a program another
+        # test (or the other worker) compiled reads it back (measured: 349 -> 313 s)
+        jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
         os.environ["JAX_DISABLE_MOST_OPTIMIZATIONS"] = "1"  # the CLI tests' subprocesses too
     if not hasattr(config, "workerinput") and getattr(config.option, "numprocesses", None):
         os.environ[_CACHE_ENV] = config._jaxseat_xla_cache = tempfile.mkdtemp(prefix="jaxseat-xla-")
