@@ -119,6 +119,8 @@ def test_reproduce_ride_runs_on_a_tiny_grid(tmp_path):
     _, q = default_seat()  # settled
     _, q_newton = default_seat(q + np.array([2e-4, -2e-4, 2e-3, -2e-3, 2e-3]))  # Newton from near it
     assert np.allclose(q_newton, q, rtol=0, atol=1e-9)
+    with pytest.raises(ValueError, match="q_start must be 5 finite values"):
+        default_seat(q[:3])
     names = ("xi_m", "zeta_m", "theta1_deg", "theta2_deg", "theta3_deg")
     q_seat = dict(zip(names, [*q[:2], *np.rad2deg(q[2:])], strict=True))  # as in summary.json
     out = reproduce_ride(tmp_path, progress=False, q_seat=q_seat, thickness_mm=(47.5, 52.5))

@@ -11,6 +11,7 @@ import xarray as xr
 
 from ..analyses import transmissibility
 from ._calibrate_linear import base_model_from_config, settle_equilibrium
+from ._geometry import N_Q
 from ._model import Equilibrium, SeatOccupant, output_names
 
 HIP_Z = output_names().index("hip_z")  # output index of the H-point's vertical motion (seat frame)
@@ -36,7 +37,13 @@ def default_seat(q_start=None) -> tuple[SeatOccupant, np.ndarray]:
     if q_start is None:
         q = np.asarray(settle_equilibrium(base).q)
     else:
-        base = eqx.tree_at(lambda m: m.q_guess, base, jnp.asarray(q_start, dtype=float))
+        q_start = np.asarray(q_start, dtype=float)
+        if q_start.shape != (N_Q,) or not np.all(np.isfinite(q_start)):
+            raise ValueError(
+                f"default_seat: q_start must be {N_Q} finite values (xi m, zeta m, theta1..3 rad), "
+                f"got shape {q_start.shape}; leave it out to settle the seat instead"
+            )
+        base = eqx.tree_at(lambda m: m.q_guess, base, jnp.asarray(q_start))
         q = np.asarray(base.prepare().q)
     return eqx.tree_at(lambda m: m.q_guess, base, jnp.asarray(q)), q
 
